@@ -1,0 +1,131 @@
+// The paper's experiment: the biceps femoris contracts and flexes the knee while the four heads
+// of the quadriceps stay passive and stretch. Prints a table and writes it as CSV.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <sinew/sinew.hpp>
+
+namespace {
+
+using S = double;
+using KneeScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::SpringMuscle<S>>;
+
+struct Args {
+  S duration = 3.0;    // [s]
+  S dt = 1e-4;         // [s]
+  S activation = 0.7;  // peak activation of the biceps femoris
+  S report = 0.1;      // table interval [s]
+  std::string out = "out/knee";
+};
+
+void usage() {
+  std::puts(
+      "knee_flexion [options]\n"
+      "  --duration S     simulated time in seconds (default 3)\n"
+      "  --dt S           time step in seconds (default 1e-4)\n"
+      "  --activation A   peak activation of the biceps femoris, in [0, 1] (default 0.7)\n"
+      "  --report S       interval of the printed table in seconds (default 0.1)\n"
+      "  --out DIR        output folder for knee_flexion.csv (default out/knee)\n"
+      "  --help           this text");
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw sinew::InvalidInput("knee_flexion: " + k + " needs a value");
+      return argv[++i];
+    };
+    if (k == "--help" || k == "-h") {
+      usage();
+      std::exit(0);
+    } else if (k == "--duration") {
+      a.duration = std::stod(value());
+    } else if (k == "--dt") {
+      a.dt = std::stod(value());
+    } else if (k == "--activation") {
+      a.activation = std::stod(value());
+    } else if (k == "--report") {
+      a.report = std::stod(value());
+    } else if (k == "--out") {
+      a.out = value();
+    } else {
+      throw sinew::InvalidInput("knee_flexion: unknown option " + k + " (see --help)");
+    }
+  }
+  return a;
+}
+
+/// Activation of the flexors: off for 0.2 s, a linear ramp to the peak over 1 s, then held.
+S flexor_activation(S t, S peak) {
+  const S ramp = std::clamp((t - 0.2) / 1.0, 0.0, 1.0);
+  return peak * ramp;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args args = parse(argc, argv);
+
+  // the default leg and its six muscles
+  sinew::Skeleton<S> leg = sinew::model::leg_skeleton<S>();
+  sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
+  sinew::SceneOptions<S> options;
+  options.dt = args.dt;
+  KneeScene scene(leg, options, muscles);
+
+  const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
+  const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
+  auto& m = scene.tissue<0>();
+  std::vector<sinew::index> flexors = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+
+  std::filesystem::create_directories(args.out);
+  const std::string csv_path = args.out + "/knee_flexion.csv";
+  std::ofstream csv(csv_path);
+  csv << "time_s,knee_angle_deg,knee_velocity_deg_s,knee_muscle_torque_Nm";
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_N";
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_length_m";
+  csv << ",activation\n";
+
+  std::printf("%7s %9s %10s %9s %9s %9s %9s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]", "RF[N]",
+              "VL[N]");
+  auto report = [&]() {
+    const auto x = scene.positions<0>();
+    const auto v = scene.velocities<0>();
+    const S angle = scene.joint_angle(knee) * 180 / M_PI;
+    const S tau = scene.muscle_torques()[static_cast<std::size_t>(knee_dof)];
+    csv << scene.time() << ',' << angle << ',' << scene.joint_velocity(knee) * 180 / M_PI << ',' << tau;
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.tension(x, v, i);
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.length(x, i);
+    csv << ',' << m.activation(flexors[0]) << '\n';
+    std::printf("%7.3f %9.2f %10.3f %9.1f %9.1f %9.1f %9.1f\n", scene.time(), angle, tau, m.tension(x, v, 0),
+                m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3));
+  };
+
+  // step, setting the activation before each step, and report at fixed intervals
+  const auto steps = static_cast<sinew::index>(std::llround(args.duration / args.dt));
+  const auto every = std::max<sinew::index>(1, static_cast<sinew::index>(std::llround(args.report / args.dt)));
+  report();
+  S max_angle = 0;
+  for (sinew::index s = 1; s <= steps; ++s) {
+    for (sinew::index f : flexors) m.set_activation(f, flexor_activation(scene.time(), args.activation));
+    scene.step();
+    max_angle = std::max(max_angle, scene.joint_angle(knee));
+    if (s % every == 0) report();
+  }
+  std::printf("peak knee flexion %.1f deg; table written to %s\n", max_angle * 180 / M_PI, csv_path.c_str());
+  return 0;
+} catch (const sinew::Unstable& e) {
+  std::fprintf(stderr, "%s\nThe table holds the rows before the failure.\n", e.what());
+  return 2;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "%s\n", e.what());
+  return 1;
+}

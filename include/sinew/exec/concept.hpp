@@ -1,0 +1,39 @@
+// The execution-policy concept: a policy E is usable when `for_each(e, n, kernel)` and
+// `reduce(e, n, zero, term)` are found for it (by argument-dependent lookup for user policies).
+#pragma once
+
+#include <type_traits>
+#include <utility>
+
+#include "sinew/core/config.hpp"
+
+namespace sinew {
+namespace detail {
+
+struct probe_kernel {
+  SINEW_HD void operator()(index) const {}
+};
+struct probe_term {
+  SINEW_HD double operator()(index) const { return 0.0; }
+};
+
+template <class E, class = void>
+struct has_for_each : std::false_type {};
+template <class E>
+struct has_for_each<E, std::void_t<decltype(for_each(std::declval<const E&>(), index{}, probe_kernel{}))>>
+    : std::true_type {};
+
+template <class E, class = void>
+struct has_reduce : std::false_type {};
+template <class E>
+struct has_reduce<E, std::void_t<decltype(reduce(std::declval<const E&>(), index{}, 0.0, probe_term{}))>>
+    : std::true_type {};
+
+}  // namespace detail
+
+/// True when E models the Execution concept (docs/concepts/execution.md).
+template <class E>
+inline constexpr bool is_execution_policy_v =
+    std::is_trivially_copyable_v<E> && detail::has_for_each<E>::value && detail::has_reduce<E>::value;
+
+}  // namespace sinew

@@ -1,0 +1,70 @@
+// The OpenMP execution policy: one parallel loop per pass, serial below a size threshold.
+#pragma once
+
+#include <vector>
+
+#include "sinew/core/config.hpp"
+#include "sinew/exec/reduce.hpp"
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+namespace sinew {
+
+/// Runs kernels in an OpenMP `parallel for` with static scheduling. Passes shorter than
+/// `serial_below` elements run serially: a parallel region costs about 3 us here, more than
+/// such a pass (see docs/benchmarks.md for the measured crossover). Without OpenMP at compile
+/// time it runs serially.
+struct OpenMP {
+  /// Passes with fewer elements than this run on the calling thread.
+  index serial_below = 16384;
+  /// Threads per parallel region; 0 takes OpenMP's default.
+  int threads = 0;
+};
+
+namespace detail {
+inline int thread_count(const OpenMP& p) {
+#if defined(_OPENMP)
+  return p.threads > 0 ? p.threads : omp_get_max_threads();
+#else
+  (void)p;
+  return 1;
+#endif
+}
+}  // namespace detail
+
+/// Calls `kernel(i)` for i in [0, n); each i runs exactly once, on some thread.
+template <class Kernel>
+inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
+  if (n < p.serial_below) {
+    for (index i = 0; i < n; ++i) kernel(i);
+    return;
+  }
+#if defined(_OPENMP)
+#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
+#endif
+  for (index i = 0; i < n; ++i) kernel(i);
+}
+
+/// Sums `term(i)` over [0, n) block by block; the blocks are summed in order, so the result is
+/// bitwise the same as Serial's on any thread count.
+template <class T, class Term>
+inline T reduce(const OpenMP& p, index n, T zero, const Term& term) {
+  const index blocks = detail::block_count(n);
+  if (n < p.serial_below || blocks < 2) {
+    T total = zero;
+    for (index b = 0; b < blocks; ++b) total = total + detail::block_sum(b, n, zero, term);
+    return total;
+  }
+  std::vector<T> partial(static_cast<std::size_t>(blocks), zero);
+#if defined(_OPENMP)
+#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
+#endif
+  for (index b = 0; b < blocks; ++b) partial[static_cast<std::size_t>(b)] = detail::block_sum(b, n, zero, term);
+  T total = zero;
+  for (const T& s : partial) total = total + s;
+  return total;
+}
+
+}  // namespace sinew

@@ -1,0 +1,27 @@
+// The Serial execution policy: kernels run in a plain loop on the calling thread.
+#pragma once
+
+#include "sinew/core/config.hpp"
+#include "sinew/exec/reduce.hpp"
+
+namespace sinew {
+
+/// Runs every kernel in order on the calling thread.
+struct Serial {};
+
+/// Calls `kernel(i)` for i in [0, n), in order.
+template <class Kernel>
+inline void for_each(const Serial&, index n, const Kernel& kernel) {
+  for (index i = 0; i < n; ++i) kernel(i);
+}
+
+/// Sums `term(i)` over i in [0, n) in fixed blocks, so that the result does not depend on the
+/// policy or the thread count.
+template <class T, class Term>
+inline T reduce(const Serial&, index n, T zero, const Term& term) {
+  T total = zero;
+  for (index b = 0; b < detail::block_count(n); ++b) total = total + detail::block_sum(b, n, zero, term);
+  return total;
+}
+
+}  // namespace sinew

@@ -1,0 +1,102 @@
+// Spring-chain kernels: the tension of a damped spring with a contraction force, and the
+// per-point gather that turns the tensions of a chain into accelerations without races.
+#pragma once
+
+#include "sinew/core/config.hpp"
+#include "sinew/core/math.hpp"
+
+namespace sinew::kernels {
+
+/// Tension of one spring (positive pulls its ends together), the paper's Eq. 1 in our form:
+/// \f[ T = k\,(l - L) + D\,\dot l + a\,F_{\max}, \qquad \dot l = \hat u\cdot(v_b - v_a) \f]
+/// with the contraction term folded into the rest length, \f$ L_{\text{eff}} = L - aF_{\max}/k \f$,
+/// so that \f$ T = k\,(l - L_{\text{eff}}) + D\,\dot l \f$ (docs/model.md, "Spring muscle").
+/// Source: Nedel & Thalmann 1998 (muscles as mass-spring chains); Provot 1995 (damped springs).
+template <class S>
+struct SpringTerms {
+  S ux, uy, uz;  ///< unit vector from a to b (zero for a spring of zero length)
+  S length;      ///< l [m]
+  S rate;        ///< dl/dt [m/s]
+};
+
+/// Direction, length and length rate of the spring from a to b.
+template <class S>
+SINEW_HD inline SpringTerms<S> spring_terms(S dx, S dy, S dz, S dvx, S dvy, S dvz) {
+  const S l = detail::sqrt_hd(dx * dx + dy * dy + dz * dz);
+  const S inv = detail::safe_inverse(l);
+  const S ux = dx * inv, uy = dy * inv, uz = dz * inv;
+  return {ux, uy, uz, l, ux * dvx + uy * dvy + uz * dvz};
+}
+
+/// \f$ T = k (l - L_{\text{eff}}) + D \dot l \f$ [N].
+template <class S>
+SINEW_HD inline S spring_tension(const SpringTerms<S>& s, S k, S rest_eff, S damping) {
+  return k * (s.length - rest_eff) + damping * s.rate;
+}
+
+/// Accelerations of the points of spring chains laid out one after another.
+///
+/// Spring j joins point j and point j+1 (a lattice-ordered layout). A spring between two
+/// chains has k = D = 0 and pulls nothing. Each point gathers its two springs, so no two
+/// threads write the same point:
+/// \f[ a_i = m_i^{-1}\left(T_i \hat u_i - T_{i-1}\hat u_{i-1}\right) + g \f]
+/// `operator()(i)` handles the interior point i+1, for i in [0, n-2); `boundary(p)` handles the
+/// first and the last point.
+template <class S>
+struct SpringChainAccel {
+  const S* SINEW_RESTRICT x;
+  const S* SINEW_RESTRICT y;
+  const S* SINEW_RESTRICT z;
+  const S* SINEW_RESTRICT vx;
+  const S* SINEW_RESTRICT vy;
+  const S* SINEW_RESTRICT vz;
+  const S* SINEW_RESTRICT k;         ///< per spring [N/m]
+  const S* SINEW_RESTRICT rest_eff;  ///< per spring, L - a F_max / k [m]
+  const S* SINEW_RESTRICT damping;   ///< per spring [N s/m]
+  const S* SINEW_RESTRICT inv_mass;  ///< per point [1/kg]; 0 for attached points
+  S* SINEW_RESTRICT ax;
+  S* SINEW_RESTRICT ay;
+  S* SINEW_RESTRICT az;
+  S gx, gy, gz;  ///< gravity [m/s^2]
+  index n;       ///< points
+
+  /// Tension times direction of spring j, the force it puts on its first point.
+  SINEW_HD void pull(index j, S& fx, S& fy, S& fz) const {
+    const SpringTerms<S> s = spring_terms(x[j + 1] - x[j], y[j + 1] - y[j], z[j + 1] - z[j],
+                                          vx[j + 1] - vx[j], vy[j + 1] - vy[j], vz[j + 1] - vz[j]);
+    const S t = spring_tension(s, k[j], rest_eff[j], damping[j]);
+    fx = t * s.ux;
+    fy = t * s.uy;
+    fz = t * s.uz;
+  }
+
+  SINEW_HD void write(index p, S fx, S fy, S fz) const {
+    const S w = inv_mass[p];
+    ax[p] = w * fx + gx;
+    ay[p] = w * fy + gy;
+    az[p] = w * fz + gz;
+  }
+
+  SINEW_HD void operator()(index i) const {
+    const index p = i + 1;
+    S rx, ry, rz, lx, ly, lz;
+    pull(p, rx, ry, rz);
+    pull(p - 1, lx, ly, lz);
+    write(p, rx - lx, ry - ly, rz - lz);
+  }
+
+  SINEW_HD void boundary(index p) const {
+    S fx = 0, fy = 0, fz = 0, sx, sy, sz;
+    if (p + 1 < n) {
+      pull(p, sx, sy, sz);
+      fx += sx, fy += sy, fz += sz;
+    }
+    if (p > 0) {
+      pull(p - 1, sx, sy, sz);
+      fx -= sx, fy -= sy, fz -= sz;
+    }
+    write(p, fx, fy, fz);
+  }
+};
+
+}  // namespace sinew::kernels

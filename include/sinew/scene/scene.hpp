@@ -1,0 +1,383 @@
+// Scene: the composition of a skeleton, tissue models, an integrator, a collision rule and an
+// execution policy, chosen at compile time, and the step that runs them in order.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <tuple>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sinew/collide/concept.hpp"
+#include "sinew/core/error.hpp"
+#include "sinew/core/math.hpp"
+#include "sinew/core/view.hpp"
+#include "sinew/exec/concept.hpp"
+#include "sinew/integrate/concept.hpp"
+#include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/concept.hpp"
+
+namespace sinew {
+
+/// Run-time settings of a scene.
+template <class S>
+struct SceneOptions {
+  S dt = S(1e-4);                                       ///< time step [s], > 0
+  Eigen::Matrix<S, 3, 1> gravity = {0, 0, S(-9.81)};    ///< [m/s^2]
+  /// Check for NaN/Inf and energy blow-up every this many steps; 0 turns checks off.
+  index check_interval = 1;
+  /// Allowed rise of energy beyond the active work, as a fraction of the energy scale
+  /// (docs/model.md, "Instability").
+  S energy_tolerance = S(0.5);
+};
+
+/// Energy of the whole scene [J], and the work the contraction forces have done since the start.
+template <class S>
+struct SceneEnergy {
+  S kinetic = 0, elastic = 0, gravity = 0, limits = 0;
+  S active_work = 0;
+  S total() const { return kinetic + elastic + gravity + limits; }
+};
+
+namespace detail {
+template <class... T>
+struct first_scalar {
+  using type = double;
+};
+template <class T, class... R>
+struct first_scalar<T, R...> {
+  using type = typename T::scalar;
+};
+
+template <class T, class = void>
+struct has_energy_scale : std::false_type {};
+template <class T>
+struct has_energy_scale<T, std::void_t<decltype(std::declval<const T&>().energy_scale())>> : std::true_type {};
+}  // namespace detail
+
+/// A scene over scalar S. The flat state holds, in order, each tissue's points as x, y and z
+/// blocks, then the skeleton's joint angles; its velocities mirror it.
+///
+/// One step runs, in the order of DESIGN.md section 1: activation (set by the caller before
+/// the step) -> muscle forces -> joint torques -> skeleton dynamics -> muscle axis update, all
+/// inside the integrator's force evaluations, then the collision rule, then the diagnostics.
+template <class S, class Integrator, class Collision, class Exec, class... Tissues>
+class BasicScene {
+  static_assert(std::is_floating_point_v<S>, "sinew::Scene: the scalar must be float or double");
+  static_assert(is_integrator_v<Integrator, S>,
+                "sinew::Scene: the first policy is not an Integrator. It must be a trivially copyable type "
+                "with `static constexpr int scratch_arrays` and `step(system, exec, t, dt, workspace)`; "
+                "see docs/concepts/integrator.md");
+  static_assert(is_collision_rule_v<Collision>,
+                "sinew::Scene: the second policy is not a Collision rule. It must be a trivially copyable type "
+                "with `static constexpr bool active`; see docs/concepts/collision.md");
+  static_assert(is_execution_policy_v<Exec>,
+                "sinew::Scene: the third policy is not an Execution policy. `for_each(exec, n, kernel)` and "
+                "`reduce(exec, n, zero, term)` must be found for it; see docs/concepts/execution.md");
+  static_assert((is_tissue_v<Tissues> && ...),
+                "sinew::Scene: a tissue argument is not a Tissue model; see docs/concepts/tissue.md");
+  static_assert((std::is_same_v<typename Tissues::scalar, S> && ...),
+                "sinew::Scene: every tissue must use the scene's scalar type");
+
+ public:
+  using scalar = S;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  static constexpr std::size_t tissue_count = sizeof...(Tissues);
+
+  /// Builds the scene at its initial pose. Throws InvalidInput for bad options or for tissues
+  /// that do not fit the skeleton.
+  BasicScene(Skeleton<S> skeleton, SceneOptions<S> options, Tissues... tissues, Integrator integrator = {},
+             Collision collision = {}, Exec exec = {})
+      : skeleton_(std::move(skeleton)), tissues_(std::move(tissues)...), options_(options), integrator_(integrator),
+        collision_(collision), exec_(exec) {
+    detail::require(std::isfinite(double(options_.dt)) && options_.dt > 0,
+                    "SceneOptions: dt must be > 0, got " + std::to_string(options_.dt));
+    detail::require(options_.gravity.allFinite(), "SceneOptions: gravity must be finite");
+    detail::require(options_.check_interval >= 0, "SceneOptions: check_interval must be >= 0");
+    detail::require(options_.energy_tolerance > 0, "SceneOptions: energy_tolerance must be > 0");
+    // lay out the flat state
+    index off = 0;
+    for_each_tissue([&](auto& t, std::size_t i) {
+      offset_[i] = off;
+      off += 3 * t.point_count();
+    });
+    joint_offset_ = off;
+    n_ = off + skeleton_.dof_count();
+    q_.assign(static_cast<std::size_t>(n_), S(0));
+    v_.assign(static_cast<std::size_t>(n_), S(0));
+    scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * n_), S(0));
+    for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(scratch_.data() + k * n_);
+    poses_.resize(static_cast<std::size_t>(skeleton_.bone_count()));
+    tau_.assign(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
+    // initial pose, then the tissues on it
+    skeleton_.initial_state(q_.data() + joint_offset_, v_.data() + joint_offset_);
+    skeleton_.forward(q_.data() + joint_offset_, v_.data() + joint_offset_, poses_.data());
+    for_each_tissue([&](auto& t, std::size_t i) {
+      t.bind(skeleton_);
+      t.initial_state(poses_.data(), points(q_.data(), i), points(v_.data(), i));
+    });
+    constrain(state());
+    energy0_ = energy();
+    power_ = active_power();
+    energy_scale_ = compute_energy_scale();
+  }
+
+  // --- the System concept (what an integrator drives) ---
+
+  StateView<S> state() { return {q_.data(), v_.data(), n_}; }
+  index dof_count() const { return n_; }
+
+  /// Sets every attached point from the bones' poses at state s.
+  void constrain(StateView<S> s) {
+    skeleton_.forward(s.q + joint_offset_, s.v + joint_offset_, poses_.data());
+    for_each_tissue([&](auto& t, std::size_t i) { t.constrain(poses_.data(), points(s.q, i), points(s.v, i)); });
+  }
+
+  /// Accelerations a of every degree of freedom at state s and time t.
+  void accelerations(S t, ConstStateView<S> s, S* a) {
+    const S* th = s.q + joint_offset_;
+    const S* dth = s.v + joint_offset_;
+    skeleton_.forward(th, dth, poses_.data());
+    std::fill(tau_.begin(), tau_.end(), S(0));
+    // muscle forces, and the torques their attachments put on the joints
+    for_each_tissue([&](auto& tissue, std::size_t i) {
+      const Points<const S> x = points(s.q, i), v = points(s.v, i);
+      tissue.accelerations(exec_, t, x, v, points(a, i), options_.gravity);
+      tissue.attachment_forces(x, v, [&](index bone, const vec3& p, const vec3& f) {
+        skeleton_.add_point_force(poses_.data(), bone, p, f, tau_.data());
+      });
+    });
+    // skeleton dynamics
+    skeleton_.accelerations(poses_.data(), th, dth, options_.gravity, tau_.data(), a + joint_offset_);
+  }
+
+  // --- stepping ---
+
+  /// Advances the scene by one step of dt. Throws Unstable if the checked state is not finite
+  /// or its energy rose beyond the bound.
+  void step() {
+    integrator_.step(*this, exec_, time_, options_.dt,
+                     Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
+    if constexpr (Collision::active) collision_.resolve(*this);
+    time_ += options_.dt;
+    ++steps_;
+    if (options_.check_interval > 0 && steps_ % options_.check_interval == 0) check();
+  }
+
+  /// Steps until `duration` more seconds have passed (rounded to whole steps).
+  void advance(S duration) {
+    const auto n = static_cast<index>(std::llround(double(duration) / double(options_.dt)));
+    for (index i = 0; i < n; ++i) step();
+  }
+
+  S time() const { return time_; }
+  index step_count() const { return steps_; }
+  const SceneOptions<S>& options() const { return options_; }
+
+  // --- access ---
+
+  const Skeleton<S>& skeleton() const { return skeleton_; }
+  template <std::size_t I>
+  auto& tissue() {
+    return std::get<I>(tissues_);
+  }
+  template <std::size_t I>
+  const auto& tissue() const {
+    return std::get<I>(tissues_);
+  }
+  /// Positions of tissue I's points.
+  template <std::size_t I>
+  Points<const S> positions() const {
+    return points(q_.data(), I);
+  }
+  /// Velocities of tissue I's points.
+  template <std::size_t I>
+  Points<const S> velocities() const {
+    return points(v_.data(), I);
+  }
+  /// Angle [rad] and angular velocity [rad/s] of joint j.
+  S joint_angle(index j) const { return skeleton_.joint_state(j, joints_q(), joints_v()).first; }
+  S joint_velocity(index j) const { return skeleton_.joint_state(j, joints_q(), joints_v()).second; }
+  /// Bone poses at the current state.
+  std::vector<Pose<S>> poses() const {
+    std::vector<Pose<S>> p(static_cast<std::size_t>(skeleton_.bone_count()));
+    skeleton_.forward(joints_q(), joints_v(), p.data());
+    return p;
+  }
+  /// Torque per degree of freedom that the tissues' attachments exert now [N m].
+  std::vector<S> muscle_torques() const {
+    std::vector<S> tau(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
+    const std::vector<Pose<S>> p = poses();
+    for_each_tissue([&](const auto& tissue, std::size_t i) {
+      tissue.attachment_forces(points(q_.data(), i), points(v_.data(), i), [&](index bone, const vec3& x, const vec3& f) {
+        skeleton_.add_point_force(p.data(), bone, x, f, tau.data());
+      });
+    });
+    return tau;
+  }
+
+  /// Energy of the scene now, with the active work done since the start.
+  SceneEnergy<S> energy() const {
+    SceneEnergy<S> e;
+    const std::vector<Pose<S>> p = poses();
+    const SkeletonEnergy<S> sk = skeleton_.energy(p.data(), joints_q(), options_.gravity);
+    e.kinetic = sk.kinetic;
+    e.gravity = sk.gravity;
+    e.limits = sk.limits;
+    for_each_tissue([&](const auto& t, std::size_t i) {
+      const TissueEnergy<S> te = t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity);
+      e.kinetic += te.kinetic;
+      e.elastic += te.elastic;
+      e.gravity += te.gravity;
+    });
+    e.active_work = active_work_;
+    return e;
+  }
+  /// The energy scale that the blow-up bound is a fraction of [J].
+  S energy_scale() const { return energy_scale_; }
+
+ private:
+  template <class F>
+  void for_each_tissue(F&& f) {
+    for_each_tissue_impl(std::forward<F>(f), std::index_sequence_for<Tissues...>{}, tissues_);
+  }
+  template <class F>
+  void for_each_tissue(F&& f) const {
+    for_each_tissue_impl(std::forward<F>(f), std::index_sequence_for<Tissues...>{}, tissues_);
+  }
+  template <class F, class Tuple, std::size_t... I>
+  static void for_each_tissue_impl(F&& f, std::index_sequence<I...>, Tuple& t) {
+    (f(std::get<I>(t), I), ...);
+  }
+
+  template <class T>
+  Points<T> points(T* base, std::size_t i) const {
+    index count = 0;
+    for_each_tissue([&](const auto& t, std::size_t k) {
+      if (k == i) count = t.point_count();
+    });
+    return points_in_blocks(base + offset_[i], count);
+  }
+
+  const S* joints_q() const { return q_.data() + joint_offset_; }
+  const S* joints_v() const { return v_.data() + joint_offset_; }
+
+  S active_power() const {
+    S p = 0;
+    for_each_tissue([&](const auto& t, std::size_t i) {
+      p += t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity).active_power;
+    });
+    return p;
+  }
+
+  /// Sum of the tissues' energy scales, twice each bone's weight times its reach from the root,
+  /// and the initial kinetic and elastic energy.
+  S compute_energy_scale() const {
+    S e = energy0_.kinetic + energy0_.elastic;
+    const std::vector<Pose<S>> p = poses();
+    for (index b = 1; b < skeleton_.bone_count(); ++b) {
+      const BoneSpec<S>& bone = skeleton_.bone(b);
+      e += S(2) * bone.mass * options_.gravity.norm() * p[static_cast<std::size_t>(b)].point(bone.com).norm();
+    }
+    for_each_tissue([&](const auto& t, std::size_t) {
+      if constexpr (detail::has_energy_scale<std::decay_t<decltype(t)>>::value) e += t.energy_scale();
+    });
+    return e > 0 ? e : S(1);
+  }
+
+  /// NaN/Inf and energy checks after a step (docs/model.md, "Instability").
+  void check() {
+    const SceneEnergy<S> e = energy();
+    if (!detail::is_finite_hd(e.total()) || !detail::is_finite_hd(e.active_work)) {
+      throw_nonfinite();
+    }
+    // active work by the trapezoid rule over the checked interval
+    const S p = active_power();
+    active_work_ += S(0.5) * (power_ + p) * options_.dt * S(options_.check_interval);
+    power_ = p;
+    const S excess = (e.total() - energy0_.total()) - active_work_;
+    if (excess > options_.energy_tolerance * energy_scale_) {
+      const auto [where, element] = fastest_point();
+      throw Unstable(steps_, where, element,
+                     "energy rose " + std::to_string(double(excess)) + " J above the start plus the active work (bound " +
+                         std::to_string(double(options_.energy_tolerance * energy_scale_)) +
+                         " J); fastest element named; reduce dt (see suggest_dt in docs/model.md)");
+    }
+  }
+
+  [[noreturn]] void throw_nonfinite() const {
+    for (index i = 0; i < n_; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (detail::is_finite_hd(q_[u]) && detail::is_finite_hd(v_[u])) continue;
+      const auto [where, element] = locate(i);
+      throw Unstable(steps_, where, element, std::string(detail::is_finite_hd(q_[u]) ? "velocity" : "position") +
+                                                 " is not finite");
+    }
+    throw Unstable(steps_, "scene", -1, "energy is not finite");
+  }
+
+  /// The tissue and element that flat entry i belongs to.
+  std::pair<std::string, index> locate(index i) const {
+    if (i >= joint_offset_) {
+      const index j = skeleton_.dof_joint(i - joint_offset_);
+      return {"skeleton, joint '" + skeleton_.joint(j).name + "'", j};
+    }
+    std::pair<std::string, index> r{"scene", -1};
+    for_each_tissue([&](const auto& t, std::size_t k) {
+      const index n = t.point_count();
+      if (i >= offset_[k] && i < offset_[k] + 3 * n) {
+        const index p = (i - offset_[k]) % n;
+        r = {t.describe_point(p), p};
+      }
+    });
+    return r;
+  }
+
+  /// The point with the largest speed, or the fastest joint if no tissue has points.
+  std::pair<std::string, index> fastest_point() const {
+    index best = -1;
+    S best_speed = -1;
+    for_each_tissue([&](const auto& t, std::size_t k) {
+      const Points<const S> v = points(v_.data(), k);
+      for (index p = 0; p < t.point_count(); ++p) {
+        const S sp = v.get(p).squaredNorm();
+        if (sp > best_speed) best_speed = sp, best = offset_[k] + p;
+      }
+    });
+    for (index d = 0; d < skeleton_.dof_count(); ++d) {
+      const S sp = joints_v()[d] * joints_v()[d];
+      if (best < 0 || (tissue_count == 0 && sp > best_speed)) best_speed = sp, best = joint_offset_ + d;
+    }
+    return best < 0 ? std::pair<std::string, index>{"scene", -1} : locate(best);
+  }
+
+  Skeleton<S> skeleton_;
+  std::tuple<Tissues...> tissues_;
+  SceneOptions<S> options_;
+  Integrator integrator_;
+  Collision collision_;
+  Exec exec_;
+  // flat state: [tissue 0: x | y | z] ... [joint angles]; velocities mirror it
+  std::vector<S> q_, v_, scratch_;
+  std::vector<S*> scratch_ptr_;
+  std::array<index, sizeof...(Tissues) + 1> offset_{};
+  index joint_offset_ = 0, n_ = 0;
+  std::vector<Pose<S>> poses_;
+  std::vector<S> tau_;
+  S time_ = 0;
+  index steps_ = 0;
+  SceneEnergy<S> energy0_;
+  S power_ = 0, active_work_ = 0, energy_scale_ = 1;
+};
+
+/// A scene whose scalar is that of its first tissue (double if it has none):
+/// `Scene<SemiImplicitEuler, NoCollision, OpenMP, SpringMuscle<double>>`.
+template <class Integrator, class Collision, class Exec, class... Tissues>
+using Scene = BasicScene<typename detail::first_scalar<Tissues...>::type, Integrator, Collision, Exec, Tissues...>;
+
+}  // namespace sinew

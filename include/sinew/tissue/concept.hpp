@@ -1,0 +1,68 @@
+// The Tissue concept: a model of mass points that fills their accelerations and couples to the
+// skeleton through attachments (docs/concepts/tissue.md).
+#pragma once
+
+#include <string>
+#include <type_traits>
+#include <utility>
+
+#include <Eigen/Core>
+
+#include "sinew/core/view.hpp"
+#include "sinew/exec/serial.hpp"
+#include "sinew/skeleton/skeleton.hpp"
+
+namespace sinew {
+
+/// Energy terms of a tissue [J] and the power of its active forces [W].
+template <class S>
+struct TissueEnergy {
+  S kinetic = 0, elastic = 0, gravity = 0;
+  /// Rate at which contraction forces do work on the tissue (positive while it shortens).
+  S active_power = 0;
+  TissueEnergy operator+(const TissueEnergy& o) const {
+    return {kinetic + o.kinetic, elastic + o.elastic, gravity + o.gravity, active_power + o.active_power};
+  }
+};
+
+namespace detail {
+
+struct probe_sink {
+  template <class S>
+  void operator()(index, const Eigen::Matrix<S, 3, 1>&, const Eigen::Matrix<S, 3, 1>&) const {}
+};
+
+template <class T, class = void>
+struct is_tissue : std::false_type {};
+
+template <class T>
+struct is_tissue<
+    T, std::void_t<typename T::scalar,
+                   decltype(std::declval<const T&>().point_count()),
+                   decltype(std::declval<T&>().bind(std::declval<const Skeleton<typename T::scalar>&>())),
+                   decltype(std::declval<T&>().initial_state(std::declval<const Pose<typename T::scalar>*>(),
+                                                                   std::declval<Points<typename T::scalar>>(),
+                                                                   std::declval<Points<typename T::scalar>>())),
+                   decltype(std::declval<const T&>().accelerations(
+                       std::declval<const Serial&>(), typename T::scalar{},
+                       std::declval<Points<const typename T::scalar>>(), std::declval<Points<const typename T::scalar>>(),
+                       std::declval<Points<typename T::scalar>>(), std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
+                   decltype(std::declval<const T&>().constrain(std::declval<const Pose<typename T::scalar>*>(),
+                                                               std::declval<Points<typename T::scalar>>(),
+                                                               std::declval<Points<typename T::scalar>>())),
+                   decltype(std::declval<const T&>().attachment_forces(std::declval<Points<const typename T::scalar>>(),
+                                                                       std::declval<Points<const typename T::scalar>>(),
+                                                                       probe_sink{})),
+                   decltype(std::declval<const T&>().energy(std::declval<const Serial&>(),
+                                                            std::declval<Points<const typename T::scalar>>(),
+                                                            std::declval<Points<const typename T::scalar>>(),
+                                                            std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
+                   decltype(std::declval<const T&>().describe_point(index{}))>> : std::true_type {};
+
+}  // namespace detail
+
+/// True when T models the Tissue concept.
+template <class T>
+inline constexpr bool is_tissue_v = detail::is_tissue<T>::value;
+
+}  // namespace sinew

@@ -1,0 +1,303 @@
+// SpringMuscle: muscles as chains of mass points on their central axes, joined by damped springs
+// in series, with a contraction force set by an activation in [0, 1].
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sinew/core/error.hpp"
+#include "sinew/core/math.hpp"
+#include "sinew/core/view.hpp"
+#include "sinew/kernels/spring.hpp"
+#include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/concept.hpp"
+
+namespace sinew {
+
+/// Where a muscle end is fixed: a point in a bone's local frame. `bone = -1` leaves it free.
+template <class S>
+struct Attachment {
+  index bone = -1;
+  Eigen::Matrix<S, 3, 1> local = {0, 0, 0};  ///< [m], in the bone frame
+};
+
+/// One muscle: its attachments, its axis discretisation and its mechanical constants.
+template <class S>
+struct MuscleSpec {
+  std::string name;
+  Attachment<S> origin;
+  Attachment<S> insertion;
+  index segments = 8;       ///< springs in series; the chain has segments + 1 points
+  S mass = 0;               ///< total mass [kg], split equally over the points
+  std::vector<S> point_mass;  ///< optional per-point masses [kg] (segments + 1), overrides `mass`
+  S stiffness = 0;          ///< whole-muscle stiffness k_m [N/m]; each spring has k = segments k_m
+  S damping = 0;            ///< damper on each spring's length rate D [N s/m]
+  S max_force = 0;          ///< F_max [N]
+  S rest_length = 0;        ///< whole-muscle rest length [m]; 0 takes the initial length
+  /// Optional initial axis in world coordinates, segments + 1 points; empty: the straight
+  /// line between the attachments at the initial pose.
+  std::vector<Eigen::Matrix<S, 3, 1>> path;
+};
+
+/// A set of spring-chain muscles in one structure-of-arrays lattice (a Tissue model).
+template <class S>
+class SpringMuscle {
+ public:
+  using scalar = S;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+
+  /// Validates every muscle; throws InvalidInput naming the muscle and the bad value.
+  explicit SpringMuscle(std::vector<MuscleSpec<S>> muscles) : specs_(std::move(muscles)) {
+    detail::require(!specs_.empty(), "SpringMuscle: no muscles given");
+    for (const MuscleSpec<S>& m : specs_) {
+      const std::string who = "muscle '" + m.name + "': ";
+      detail::require(m.segments >= 1, who + "needs at least one segment");
+      detail::require(std::isfinite(double(m.stiffness)) && m.stiffness > 0,
+                      who + "stiffness must be > 0, got " + std::to_string(m.stiffness));
+      detail::require(std::isfinite(double(m.damping)) && m.damping >= 0, who + "damping must be >= 0");
+      detail::require(std::isfinite(double(m.max_force)) && m.max_force >= 0, who + "max_force must be >= 0");
+      detail::require(std::isfinite(double(m.rest_length)) && m.rest_length >= 0,
+                      who + "rest_length must be > 0 (or 0 for the initial length), got " + std::to_string(m.rest_length));
+      if (m.point_mass.empty()) {
+        detail::require(std::isfinite(double(m.mass)) && m.mass > 0, who + "mass must be > 0, got " + std::to_string(m.mass));
+      } else {
+        detail::require(static_cast<index>(m.point_mass.size()) == m.segments + 1,
+                        who + "point_mass needs segments + 1 entries");
+        for (S pm : m.point_mass)
+          detail::require(std::isfinite(double(pm)) && pm > 0, who + "every point mass must be > 0, got " + std::to_string(pm));
+      }
+      detail::require(m.path.empty() || static_cast<index>(m.path.size()) == m.segments + 1,
+                      who + "path needs segments + 1 points");
+    }
+    // lay the chains out one after another
+    index p = 0;
+    for (const MuscleSpec<S>& m : specs_) {
+      first_.push_back(p);
+      p += m.segments + 1;
+    }
+    n_ = p;
+    const auto np = static_cast<std::size_t>(n_), ns = static_cast<std::size_t>(n_ - 1);
+    k_.assign(ns, S(0));
+    rest_.assign(ns, S(0));
+    rest_eff_.assign(ns, S(0));
+    damping_.assign(ns, S(0));
+    active_.assign(ns, S(0));
+    inv_mass_.assign(np, S(0));
+    mass_.assign(np, S(0));
+    activation_.assign(specs_.size(), S(0));
+  }
+
+  index point_count() const { return n_; }
+  index muscle_count() const { return static_cast<index>(specs_.size()); }
+  const MuscleSpec<S>& muscle(index m) const { return specs_[static_cast<std::size_t>(m)]; }
+  /// First point of muscle m; its points are [first, first + segments].
+  index first_point(index m) const { return first_[static_cast<std::size_t>(m)]; }
+  /// Muscle index by name; throws InvalidInput if there is none.
+  index muscle_index(const std::string& name) const {
+    for (index m = 0; m < muscle_count(); ++m)
+      if (muscle(m).name == name) return m;
+    throw InvalidInput("sinew: no muscle named '" + name + "'");
+  }
+
+  /// Sets the activation of muscle m; a must lie in [0, 1].
+  void set_activation(index m, S a) {
+    detail::require(m >= 0 && m < muscle_count(), "set_activation: no muscle " + std::to_string(m));
+    detail::require(a >= 0 && a <= 1, "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a));
+    activation_[static_cast<std::size_t>(m)] = a;
+    update_springs(m);
+  }
+  S activation(index m) const { return activation_[static_cast<std::size_t>(m)]; }
+
+  /// Checks the attachments against the skeleton.
+  void bind(const Skeleton<S>& sk) {
+    for (const MuscleSpec<S>& m : specs_)
+      for (const Attachment<S>* at : {&m.origin, &m.insertion})
+        detail::require(at->bone >= -1 && at->bone < sk.bone_count(),
+                        "muscle '" + m.name + "': attached to bone " + std::to_string(at->bone) +
+                            ", but the skeleton has bones 0.." + std::to_string(sk.bone_count() - 1));
+    bound_ = true;
+  }
+
+  /// Initial positions (the path, or the straight line between the attachments at `poses`)
+  /// and velocities; fixes each spring's rest length and each point's mass.
+  void initial_state(const Pose<S>* poses, Points<S> x, Points<S> v) {
+    detail::require(bound_, "SpringMuscle: bind() to a skeleton before initial_state()");
+    for (index m = 0; m < muscle_count(); ++m) {
+      const MuscleSpec<S>& spec = muscle(m);
+      const index f = first_point(m), n = spec.segments;
+      const vec3 a = end_position(spec.origin, poses, spec.path.empty() ? vec3::Zero() : spec.path.front());
+      const vec3 b = end_position(spec.insertion, poses, spec.path.empty() ? vec3::Zero() : spec.path.back());
+      detail::require(!spec.path.empty() || spec.origin.bone >= 0 || spec.insertion.bone >= 0 || (a - b).norm() > 0,
+                      "muscle '" + spec.name + "': a free muscle needs a path");
+      for (index i = 0; i <= n; ++i) {
+        vec3 p = spec.path.empty() ? vec3(a + (b - a) * (S(i) / S(n))) : spec.path[static_cast<std::size_t>(i)];
+        if (i == 0) p = a;
+        if (i == n) p = b;
+        x.set(f + i, p);
+        v.set(f + i, vec3::Zero());
+      }
+      S length = 0;
+      for (index i = 0; i < n; ++i) length += (x.get(f + i + 1) - x.get(f + i)).norm();
+      const S rest = spec.rest_length > 0 ? spec.rest_length : length;
+      detail::require(rest > 0, "muscle '" + spec.name + "': rest length must be > 0 (its attachments coincide)");
+      for (index i = 0; i < n; ++i) {
+        const auto j = static_cast<std::size_t>(f + i);
+        k_[j] = S(n) * spec.stiffness;
+        rest_[j] = rest / S(n);
+        damping_[j] = spec.damping;
+      }
+      for (index i = 0; i <= n; ++i) {
+        const bool attached = (i == 0 && spec.origin.bone >= 0) || (i == n && spec.insertion.bone >= 0);
+        const S pm = spec.point_mass.empty() ? spec.mass / S(n + 1) : spec.point_mass[static_cast<std::size_t>(i)];
+        inv_mass_[static_cast<std::size_t>(f + i)] = attached ? S(0) : S(1) / pm;
+        mass_[static_cast<std::size_t>(f + i)] = attached ? S(0) : pm;
+      }
+      update_springs(m);
+    }
+  }
+
+  /// Accelerations of every point: the spring-chain gather plus gravity.
+  template <class Exec>
+  void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    const kernels::SpringChainAccel<S> kern = kernel(x, v, a, g);
+    for_each(exec, n_ - 2, kern);
+    kern.boundary(0);
+    if (n_ > 1) kern.boundary(n_ - 1);
+  }
+
+  /// The accelerations kernel over the given views (for benchmarks and custom loops).
+  kernels::SpringChainAccel<S> kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    return {x.x, x.y, x.z, v.x, v.y, v.z, k_.data(), rest_eff_.data(), damping_.data(), inv_mass_.data(),
+            a.x, a.y, a.z, g(0), g(1), g(2), n_};
+  }
+
+  /// Moves each attached end with its bone: position and velocity from the bone's pose.
+  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    for (index m = 0; m < muscle_count(); ++m) {
+      const MuscleSpec<S>& spec = muscle(m);
+      const index f = first_point(m);
+      for (const auto& [at, p] : {std::pair{&spec.origin, f}, std::pair{&spec.insertion, f + spec.segments}}) {
+        if (at->bone < 0) continue;
+        const Pose<S>& pose = poses[at->bone];
+        const vec3 w = pose.point(at->local);
+        x.set(p, w);
+        v.set(p, pose.point_velocity(w));
+      }
+    }
+  }
+
+  /// Calls sink(bone, world point, force) with the force each attached end exerts on its bone.
+  template <class Sink>
+  void attachment_forces(Points<const S> x, Points<const S> v, Sink&& sink) const {
+    for (index m = 0; m < muscle_count(); ++m) {
+      const MuscleSpec<S>& spec = muscle(m);
+      const index f = first_point(m), l = f + spec.segments;
+      if (spec.origin.bone >= 0) sink(spec.origin.bone, x.get(f), vec3(spring_force(x, v, f)));
+      if (spec.insertion.bone >= 0) sink(spec.insertion.bone, x.get(l), vec3(-spring_force(x, v, l - 1)));
+    }
+  }
+
+  /// Kinetic, elastic (passive springs) and gravitational energy, and the active power.
+  template <class Exec>
+  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
+    const S* mass = mass_.data();
+    const S* k = k_.data();
+    const S* rest = rest_.data();
+    const S* act = active_.data();
+    const S* damping = damping_.data();
+    const index n = n_;
+    return reduce(exec, n, TissueEnergy<S>{}, [=](index i) {
+      TissueEnergy<S> e;
+      const vec3 xi = x.get(i), vi = v.get(i);
+      e.kinetic = S(0.5) * mass[i] * vi.squaredNorm();
+      e.gravity = -mass[i] * g.dot(xi);
+      if (i + 1 < n && (k[i] > 0 || damping[i] > 0)) {
+        const vec3 d = x.get(i + 1) - xi, dv = v.get(i + 1) - vi;
+        const kernels::SpringTerms<S> s = kernels::spring_terms(d(0), d(1), d(2), dv(0), dv(1), dv(2));
+        e.elastic = S(0.5) * k[i] * (s.length - rest[i]) * (s.length - rest[i]);
+        e.active_power = -act[i] * s.rate;
+      }
+      return e;
+    });
+  }
+
+  /// A bound on the energy that the tissue's forces and gravity can put in: sum of F_max times
+  /// rest length over the muscles [J] (docs/model.md, "Instability").
+  S energy_scale() const {
+    S e = 0;
+    for (index m = 0; m < muscle_count(); ++m) {
+      const index f = first_point(m);
+      e += muscle(m).max_force * S(muscle(m).segments) * rest_[static_cast<std::size_t>(f)];
+    }
+    return e;
+  }
+
+  /// "muscle 'name' point i" for global point p.
+  std::string describe_point(index p) const {
+    index m = muscle_count() - 1;
+    while (m > 0 && first_point(m) > p) --m;
+    return "SpringMuscle, muscle '" + muscle(m).name + "', point " + std::to_string(p - first_point(m));
+  }
+
+  /// Current length of muscle m along its axis [m].
+  S length(Points<const S> x, index m) const {
+    S l = 0;
+    const index f = first_point(m);
+    for (index i = f; i < f + muscle(m).segments; ++i) l += (x.get(i + 1) - x.get(i)).norm();
+    return l;
+  }
+  /// Tension of muscle m at its insertion [N] (positive pulls the ends together).
+  S tension(Points<const S> x, Points<const S> v, index m) const {
+    const index j = first_point(m) + muscle(m).segments - 1;
+    return tension_of(x, v, j);
+  }
+  /// Rest length of muscle m [m].
+  S rest_length(index m) const { return S(muscle(m).segments) * rest_[static_cast<std::size_t>(first_point(m))]; }
+  /// Stiffness, rest length and damper of every spring (j joins point j and j + 1).
+  const std::vector<S>& spring_stiffness() const { return k_; }
+  const std::vector<S>& inverse_mass() const { return inv_mass_; }
+
+ private:
+  vec3 end_position(const Attachment<S>& at, const Pose<S>* poses, const vec3& fallback) const {
+    return at.bone >= 0 ? poses[at.bone].point(at.local) : fallback;
+  }
+
+  S tension_of(Points<const S> x, Points<const S> v, index j) const {
+    const vec3 d = x.get(j + 1) - x.get(j), dv = v.get(j + 1) - v.get(j);
+    const auto s = kernels::spring_terms(d(0), d(1), d(2), dv(0), dv(1), dv(2));
+    const auto u = static_cast<std::size_t>(j);
+    return kernels::spring_tension(s, k_[u], rest_eff_[u], damping_[u]);
+  }
+
+  /// Force of spring j on its first point.
+  vec3 spring_force(Points<const S> x, Points<const S> v, index j) const {
+    const vec3 d = x.get(j + 1) - x.get(j);
+    return tension_of(x, v, j) * d * detail::safe_inverse(d.norm());
+  }
+
+  /// Folds the contraction force a F_max into each spring of muscle m: L_eff = L - a F_max / k.
+  void update_springs(index m) {
+    const MuscleSpec<S>& spec = muscle(m);
+    const S t = activation(m) * spec.max_force;
+    for (index i = 0; i < spec.segments; ++i) {
+      const auto j = static_cast<std::size_t>(first_point(m) + i);
+      active_[j] = t;
+      rest_eff_[j] = k_[j] > 0 ? rest_[j] - t / k_[j] : rest_[j];
+    }
+  }
+
+  std::vector<MuscleSpec<S>> specs_;
+  std::vector<index> first_;
+  index n_ = 0;
+  bool bound_ = false;
+  // per spring (n - 1): stiffness, rest length, rest length less contraction, damper, active tension
+  std::vector<S> k_, rest_, rest_eff_, damping_, active_;
+  // per point: inverse mass (0 when attached) and mass (0 when attached)
+  std::vector<S> inv_mass_, mass_;
+  std::vector<S> activation_;
+};
+
+}  // namespace sinew
