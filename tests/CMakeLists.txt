@@ -1,1 +1,78 @@
-# placeholder replaced below
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+# one executable per test file; tests/ mirrors include/sinew/
+set(SINEW_TEST_SOURCES
+  exec/test_exec.cpp
+  kernels/test_spring.cpp
+  integrate/test_integrators.cpp
+  skeleton/test_skeleton.cpp
+  tissue/test_spring_muscle.cpp
+  scene/test_scene.cpp)
+foreach(src IN LISTS SINEW_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE sinew::sinew sinew_warnings Catch2::Catch2WithMain)
+  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+endforeach()
+
+# a wrong policy must be rejected at compile time with the scene's message
+set(fail_src ${CMAKE_CURRENT_SOURCE_DIR}/fail/wrong_policy.cpp)
+set(fail_flags -std=c++17 -fsyntax-only "-I${PROJECT_SOURCE_DIR}/include"
+  "-I${EIGEN3_INCLUDE_DIR}")
+foreach(slot IN ITEMS INTEGRATOR COLLISION EXECUTION TISSUE)
+  string(TOLOWER ${slot} lower)
+  string(SUBSTRING ${lower} 0 1 first)
+  string(TOUPPER ${first} first)
+  string(SUBSTRING ${lower} 1 -1 rest)
+  add_test(NAME "compile-fail: wrong ${lower} policy"
+    COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_${slot} ${fail_src}
+    COMMAND_EXPAND_LISTS)
+  set(expect "the [a-z]+ (policy|argument) is not an? ${first}${rest}")
+  if(slot STREQUAL "TISSUE")
+    set(expect "a tissue argument is not a Tissue model")
+  endif()
+  set_tests_properties("compile-fail: wrong ${lower} policy" PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
+endforeach()
+add_test(NAME "compile-fail: control with the right policies compiles"
+  COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} ${fail_src} COMMAND_EXPAND_LISTS)
+
+# every public header compiles on its own
+if(SINEW_CHECK_HEADERS)
+  file(GLOB_RECURSE headers RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/sinew/*.hpp)
+  set(header_tus)
+  foreach(h IN LISTS headers)
+    string(MAKE_C_IDENTIFIER ${h} id)
+    set(tu ${CMAKE_CURRENT_BINARY_DIR}/headers/${id}.cpp)
+    file(CONFIGURE OUTPUT ${tu} CONTENT "#include <${h}>\n#include <${h}>\n")
+    list(APPEND header_tus ${tu})
+  endforeach()
+  add_library(sinew_headers_self_contained OBJECT ${header_tus})
+  target_link_libraries(sinew_headers_self_contained PRIVATE sinew::sinew sinew_warnings)
+
+  # the GPU-ready layers compile with nvcc, where it exists
+  find_program(SINEW_NVCC nvcc HINTS /usr/local/cuda/bin)
+  if(SINEW_NVCC)
+    message(STATUS "sinew: nvcc found at ${SINEW_NVCC}; the CUDA header check runs as a test")
+    add_test(NAME "nvcc: core, exec, kernels and integrate headers compile"
+      COMMAND ${SINEW_NVCC} -std=c++17 --expt-relaxed-constexpr -diag-suppress 20012 -Xcompiler -fopenmp
+        "-I${PROJECT_SOURCE_DIR}/include"
+        "-I${EIGEN3_INCLUDE_DIR}"
+        -c ${CMAKE_CURRENT_SOURCE_DIR}/cuda/headers.cu -o ${CMAKE_CURRENT_BINARY_DIR}/cuda_headers.o
+      COMMAND_EXPAND_LISTS)
+  else()
+    message(STATUS "sinew: nvcc not found; the CUDA header check is skipped")
+  endif()
+endif()
+
+# the code stays formatted with the project's .clang-format
+find_program(SINEW_CLANG_FORMAT clang-format)
+if(SINEW_CLANG_FORMAT)
+  file(GLOB_RECURSE formatted CONFIGURE_DEPENDS
+    ${PROJECT_SOURCE_DIR}/include/*.hpp ${PROJECT_SOURCE_DIR}/tests/*.cpp ${PROJECT_SOURCE_DIR}/tests/*.hpp
+    ${PROJECT_SOURCE_DIR}/tests/*.cu ${PROJECT_SOURCE_DIR}/examples/*.cpp ${PROJECT_SOURCE_DIR}/benchmarks/*.cpp)
+  add_test(NAME "format: sources match .clang-format"
+    COMMAND ${SINEW_CLANG_FORMAT} --dry-run --Werror ${formatted})
+else()
+  message(STATUS "sinew: clang-format not found; the format check is skipped")
+endif()

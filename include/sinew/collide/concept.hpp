@@ -17,6 +17,6 @@ struct is_collision_rule<C, std::enable_if_t<std::is_same_v<std::remove_cv_t<dec
 
 /// True when C models the Collision concept.
 template <class C>
-inline constexpr bool is_collision_rule_v = std::is_trivially_copyable_v<C> && detail::is_collision_rule<C>::value;
+inline constexpr bool is_collision_rule_v = std::is_trivially_copyable_v<C>&& detail::is_collision_rule<C>::value;
 
 }  // namespace sinew

@@ -41,9 +41,7 @@ struct Points {
   SINEW_HD operator Points<const value_type>() const { return {x, y, z, size}; }
 
   /// The points [first, first + count) of this view.
-  SINEW_HD Points sub(index first, index count) const {
-    return {x + first, y + first, z + first, count};
-  }
+  SINEW_HD Points sub(index first, index count) const { return {x + first, y + first, z + first, count}; }
 };
 
 /// Points laid out as three consecutive blocks of `n` values: x block, y block, z block.

@@ -34,6 +34,6 @@ struct has_reduce<E, std::void_t<decltype(reduce(std::declval<const E&>(), index
 /// True when E models the Execution concept (docs/concepts/execution.md).
 template <class E>
 inline constexpr bool is_execution_policy_v =
-    std::is_trivially_copyable_v<E> && detail::has_for_each<E>::value && detail::has_reduce<E>::value;
+    std::is_trivially_copyable_v<E>&& detail::has_for_each<E>::value&& detail::has_reduce<E>::value;
 
 }  // namespace sinew

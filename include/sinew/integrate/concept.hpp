@@ -53,23 +53,22 @@ struct archetype_system {
 template <class I, class S, class = void>
 struct has_scratch : std::false_type {};
 template <class I, class S>
-struct has_scratch<I, S, std::enable_if_t<std::is_convertible_v<decltype(I::scratch_arrays), int>>>
-    : std::true_type {};
+struct has_scratch<I, S, std::enable_if_t<std::is_convertible_v<decltype(I::scratch_arrays), int>>> : std::true_type {};
 
 template <class I, class S, class = void>
 struct has_step : std::false_type {};
 template <class I, class S>
-struct has_step<I, S,
-                std::void_t<decltype(std::declval<const I&>().step(std::declval<archetype_system<S>&>(),
-                                                                   std::declval<const Serial&>(), S{}, S{},
-                                                                   std::declval<Workspace<S>>()))>>
+struct has_step<
+    I, S,
+    std::void_t<decltype(std::declval<const I&>().step(
+        std::declval<archetype_system<S>&>(), std::declval<const Serial&>(), S{}, S{}, std::declval<Workspace<S>>()))>>
     : std::true_type {};
 
 }  // namespace detail
 
 /// True when I models the Integrator concept for scalar S.
 template <class I, class S>
-inline constexpr bool is_integrator_v = std::is_trivially_copyable_v<I> && detail::has_scratch<I, S>::value &&
-                                        detail::has_step<I, S>::value;
+inline constexpr bool is_integrator_v =
+    std::is_trivially_copyable_v<I>&& detail::has_scratch<I, S>::value&& detail::has_step<I, S>::value;
 
 }  // namespace sinew

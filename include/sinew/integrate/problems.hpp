@@ -22,7 +22,11 @@ class Oscillator {
   /// `omega0` natural angular frequency [rad/s]; `zeta` damping ratio in [0, 1);
   /// `q0`, `v0` initial position [m] and velocity [m/s]; `n` copies.
   Oscillator(S omega0, S zeta, S q0, S v0, index n = 1)
-      : omega0_(omega0), zeta_(zeta), q0_(q0), v0_(v0), q_(static_cast<std::size_t>(n), q0),
+      : omega0_(omega0),
+        zeta_(zeta),
+        q0_(q0),
+        v0_(v0),
+        q_(static_cast<std::size_t>(n), q0),
         v_(static_cast<std::size_t>(n), v0) {
     detail::require(omega0 > 0, "Oscillator: omega0 must be > 0");
     detail::require(zeta >= 0 && zeta < 1, "Oscillator: zeta must be in [0, 1)");

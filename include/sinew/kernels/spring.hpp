@@ -62,8 +62,8 @@ struct SpringChainAccel {
 
   /// Tension times direction of spring j, the force it puts on its first point.
   SINEW_HD void pull(index j, S& fx, S& fy, S& fz) const {
-    const SpringTerms<S> s = spring_terms(x[j + 1] - x[j], y[j + 1] - y[j], z[j + 1] - z[j],
-                                          vx[j + 1] - vx[j], vy[j + 1] - vy[j], vz[j + 1] - vz[j]);
+    const SpringTerms<S> s = spring_terms(x[j + 1] - x[j], y[j + 1] - y[j], z[j + 1] - z[j], vx[j + 1] - vx[j],
+                                          vy[j + 1] - vy[j], vz[j + 1] - vz[j]);
     const S t = spring_tension(s, k[j], rest_eff[j], damping[j]);
     fx = t * s.ux;
     fy = t * s.uy;

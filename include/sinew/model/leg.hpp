@@ -37,12 +37,12 @@ struct LegNames {
 /// Settings of the default leg.
 template <class S>
 struct LegOptions {
-  S body_mass = 73;          ///< [kg], de Leva's reference male
-  bool hip_locked = true;    ///< the thigh is fixed to the world
-  bool ankle_locked = true;  ///< the foot moves with the shank
-  S knee_angle = 0;          ///< initial flexion [rad]
-  S knee_damping = S(0.5);   ///< [N m s/rad]
-  S knee_upper = S(2.44);    ///< soft flexion limit [rad] (140 deg)
+  S body_mass = 73;              ///< [kg], de Leva's reference male
+  bool hip_locked = true;        ///< the thigh is fixed to the world
+  bool ankle_locked = true;      ///< the foot moves with the shank
+  S knee_angle = 0;              ///< initial flexion [rad]
+  S knee_damping = S(0.5);       ///< [N m s/rad]
+  S knee_upper = S(2.44);        ///< soft flexion limit [rad] (140 deg)
   S knee_limit_stiffness = 200;  ///< [N m/rad]
   S knee_limit_damping = 5;      ///< [N m s/rad]
   /// Patella rotation per radian of knee flexion: a massless bone coupled to the knee that keeps
@@ -115,12 +115,18 @@ template <class S>
 std::vector<KneeMuscle<S>> knee_muscle_table() {
   using v = Eigen::Matrix<S, 3, 1>;
   return {
-      {"biceps_femoris_long", LegNames::pelvis, v(-0.03, -0.055, -0.06), LegNames::shank, v(0.035, -0.025, -0.045), 717, S(0.11), 2000, true},
-      {"biceps_femoris_short", LegNames::thigh, v(0.01, -0.02, -0.22), LegNames::shank, v(0.035, -0.025, -0.045), 402, S(0.10), 2000, true},
-      {"rectus_femoris", LegNames::pelvis, v(0.0, 0.04, 0.03), LegNames::patella, v(0.0, 0.06, 0.0), 779, S(0.11), 1500, false},
-      {"vastus_lateralis", LegNames::thigh, v(0.04, 0.01, -0.08), LegNames::patella, v(0.01, 0.06, 0.0), 1871, S(0.38), 1500, false},
-      {"vastus_medialis", LegNames::thigh, v(-0.015, 0.015, -0.12), LegNames::patella, v(-0.01, 0.06, 0.0), 1294, S(0.24), 1500, false},
-      {"vastus_intermedius", LegNames::thigh, v(0.0, 0.03, -0.12), LegNames::patella, v(0.0, 0.06, 0.0), 1365, S(0.17), 1500, false},
+      {"biceps_femoris_long", LegNames::pelvis, v(-0.03, -0.055, -0.06), LegNames::shank, v(0.035, -0.025, -0.045), 717,
+       S(0.11), 2000, true},
+      {"biceps_femoris_short", LegNames::thigh, v(0.01, -0.02, -0.22), LegNames::shank, v(0.035, -0.025, -0.045), 402,
+       S(0.10), 2000, true},
+      {"rectus_femoris", LegNames::pelvis, v(0.0, 0.04, 0.03), LegNames::patella, v(0.0, 0.06, 0.0), 779, S(0.11), 1500,
+       false},
+      {"vastus_lateralis", LegNames::thigh, v(0.04, 0.01, -0.08), LegNames::patella, v(0.01, 0.06, 0.0), 1871, S(0.38),
+       1500, false},
+      {"vastus_medialis", LegNames::thigh, v(-0.015, 0.015, -0.12), LegNames::patella, v(-0.01, 0.06, 0.0), 1294,
+       S(0.24), 1500, false},
+      {"vastus_intermedius", LegNames::thigh, v(0.0, 0.03, -0.12), LegNames::patella, v(0.0, 0.06, 0.0), 1365, S(0.17),
+       1500, false},
   };
 }
 

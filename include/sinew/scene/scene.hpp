@@ -27,8 +27,8 @@ namespace sinew {
 /// Run-time settings of a scene.
 template <class S>
 struct SceneOptions {
-  S dt = S(1e-4);                                       ///< time step [s], > 0
-  Eigen::Matrix<S, 3, 1> gravity = {0, 0, S(-9.81)};    ///< [m/s^2]
+  S dt = S(1e-4);                                     ///< time step [s], > 0
+  Eigen::Matrix<S, 3, 1> gravity = {0, 0, S(-9.81)};  ///< [m/s^2]
   /// Check for NaN/Inf and energy blow-up every this many steps; 0 turns checks off.
   index check_interval = 1;
   /// Allowed rise of energy beyond the active work, as a fraction of the energy scale
@@ -45,14 +45,20 @@ struct SceneEnergy {
 };
 
 namespace detail {
+template <class T, class = void>
+struct scalar_of {
+  using type = double;  // not a tissue: the scene's static_assert names the problem
+};
+template <class T>
+struct scalar_of<T, std::void_t<typename T::scalar>> {
+  using type = typename T::scalar;
+};
 template <class... T>
 struct first_scalar {
   using type = double;
 };
 template <class T, class... R>
-struct first_scalar<T, R...> {
-  using type = typename T::scalar;
-};
+struct first_scalar<T, R...> : scalar_of<T> {};
 
 template <class T, class = void>
 struct has_energy_scale : std::false_type {};
@@ -81,7 +87,7 @@ class BasicScene {
                 "`reduce(exec, n, zero, term)` must be found for it; see docs/concepts/execution.md");
   static_assert((is_tissue_v<Tissues> && ...),
                 "sinew::Scene: a tissue argument is not a Tissue model; see docs/concepts/tissue.md");
-  static_assert((std::is_same_v<typename Tissues::scalar, S> && ...),
+  static_assert((std::is_same_v<typename detail::scalar_of<Tissues>::type, S> && ...),
                 "sinew::Scene: every tissue must use the scene's scalar type");
 
  public:
@@ -93,8 +99,12 @@ class BasicScene {
   /// that do not fit the skeleton.
   BasicScene(Skeleton<S> skeleton, SceneOptions<S> options, Tissues... tissues, Integrator integrator = {},
              Collision collision = {}, Exec exec = {})
-      : skeleton_(std::move(skeleton)), tissues_(std::move(tissues)...), options_(options), integrator_(integrator),
-        collision_(collision), exec_(exec) {
+      : skeleton_(std::move(skeleton)),
+        tissues_(std::move(tissues)...),
+        options_(options),
+        integrator_(integrator),
+        collision_(collision),
+        exec_(exec) {
     detail::require(std::isfinite(double(options_.dt)) && options_.dt > 0,
                     "SceneOptions: dt must be > 0, got " + std::to_string(options_.dt));
     detail::require(options_.gravity.allFinite(), "SceneOptions: gravity must be finite");
@@ -214,9 +224,10 @@ class BasicScene {
     std::vector<S> tau(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
     const std::vector<Pose<S>> p = poses();
     for_each_tissue([&](const auto& tissue, std::size_t i) {
-      tissue.attachment_forces(points(q_.data(), i), points(v_.data(), i), [&](index bone, const vec3& x, const vec3& f) {
-        skeleton_.add_point_force(p.data(), bone, x, f, tau.data());
-      });
+      tissue.attachment_forces(points(q_.data(), i), points(v_.data(), i),
+                               [&](index bone, const vec3& x, const vec3& f) {
+                                 skeleton_.add_point_force(p.data(), bone, x, f, tau.data());
+                               });
     });
     return tau;
   }
@@ -304,7 +315,8 @@ class BasicScene {
     if (excess > options_.energy_tolerance * energy_scale_) {
       const auto [where, element] = fastest_point();
       throw Unstable(steps_, where, element,
-                     "energy rose " + std::to_string(double(excess)) + " J above the start plus the active work (bound " +
+                     "energy rose " + std::to_string(double(excess)) +
+                         " J above the start plus the active work (bound " +
                          std::to_string(double(options_.energy_tolerance * energy_scale_)) +
                          " J); fastest element named; reduce dt (see suggest_dt in docs/model.md)");
     }
@@ -315,8 +327,8 @@ class BasicScene {
       const auto u = static_cast<std::size_t>(i);
       if (detail::is_finite_hd(q_[u]) && detail::is_finite_hd(v_[u])) continue;
       const auto [where, element] = locate(i);
-      throw Unstable(steps_, where, element, std::string(detail::is_finite_hd(q_[u]) ? "velocity" : "position") +
-                                                 " is not finite");
+      throw Unstable(steps_, where, element,
+                     std::string(detail::is_finite_hd(q_[u]) ? "velocity" : "position") + " is not finite");
     }
     throw Unstable(steps_, "scene", -1, "energy is not finite");
   }

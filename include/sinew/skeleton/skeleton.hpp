@@ -20,8 +20,8 @@ namespace sinew {
 template <class S>
 struct BoneSpec {
   std::string name;
-  S mass = 0;                                       ///< [kg]; 0 for a massless (kinematic) bone
-  Eigen::Matrix<S, 3, 1> com = {0, 0, 0};           ///< centre of mass in the bone frame [m]
+  S mass = 0;                                                       ///< [kg]; 0 for a massless (kinematic) bone
+  Eigen::Matrix<S, 3, 1> com = {0, 0, 0};                           ///< centre of mass in the bone frame [m]
   Eigen::Matrix<S, 3, 3> inertia = Eigen::Matrix<S, 3, 3>::Zero();  ///< about the com, bone frame [kg m^2]
 };
 
@@ -29,17 +29,17 @@ struct BoneSpec {
 template <class S>
 struct JointSpec {
   std::string name;
-  index parent = 0;                           ///< parent bone
-  Eigen::Matrix<S, 3, 1> anchor = {0, 0, 0};  ///< joint centre in the parent frame [m]
-  Eigen::Matrix<S, 3, 1> axis = {1, 0, 0};    ///< rotation axis in the parent frame (normalised)
-  S angle = 0;                                ///< initial angle [rad]
-  S velocity = 0;                             ///< initial angular velocity [rad/s]
-  S damping = 0;                              ///< viscous damping c, tau = -c dtheta [N m s/rad]
+  index parent = 0;                               ///< parent bone
+  Eigen::Matrix<S, 3, 1> anchor = {0, 0, 0};      ///< joint centre in the parent frame [m]
+  Eigen::Matrix<S, 3, 1> axis = {1, 0, 0};        ///< rotation axis in the parent frame (normalised)
+  S angle = 0;                                    ///< initial angle [rad]
+  S velocity = 0;                                 ///< initial angular velocity [rad/s]
+  S damping = 0;                                  ///< viscous damping c, tau = -c dtheta [N m s/rad]
   S lower = -std::numeric_limits<S>::infinity();  ///< soft limit [rad]
   S upper = std::numeric_limits<S>::infinity();   ///< soft limit [rad]
-  S limit_stiffness = 0;                      ///< k_lim of the limit torque [N m/rad]
-  S limit_damping = 0;                        ///< c_lim while beyond a limit [N m s/rad]
-  bool locked = false;                        ///< held at `angle`; no degree of freedom
+  S limit_stiffness = 0;                          ///< k_lim of the limit torque [N m/rad]
+  S limit_damping = 0;                            ///< c_lim while beyond a limit [N m s/rad]
+  bool locked = false;                            ///< held at `angle`; no degree of freedom
   index coupled_to = -1;  ///< if >= 0: angle = coupling_ratio * angle of that joint (no own dof)
   S coupling_ratio = 1;
 };
@@ -49,8 +49,8 @@ template <class S>
 struct Pose {
   Eigen::Matrix<S, 3, 3> R = Eigen::Matrix<S, 3, 3>::Identity();
   Eigen::Matrix<S, 3, 1> origin = Eigen::Matrix<S, 3, 1>::Zero();
-  Eigen::Matrix<S, 3, 1> omega = Eigen::Matrix<S, 3, 1>::Zero();      ///< angular velocity
-  Eigen::Matrix<S, 3, 1> velocity = Eigen::Matrix<S, 3, 1>::Zero();   ///< of the origin
+  Eigen::Matrix<S, 3, 1> omega = Eigen::Matrix<S, 3, 1>::Zero();     ///< angular velocity
+  Eigen::Matrix<S, 3, 1> velocity = Eigen::Matrix<S, 3, 1>::Zero();  ///< of the origin
 
   Eigen::Matrix<S, 3, 1> point(const Eigen::Matrix<S, 3, 1>& local) const { return R * local + origin; }
   Eigen::Matrix<S, 3, 1> point_velocity(const Eigen::Matrix<S, 3, 1>& world) const {
@@ -199,7 +199,8 @@ class Skeleton {
       const Pose<S>& p = poses[b];
       const vec3 c = p.point(bone.com);
       const vec3 vc = p.point_velocity(c);
-      e.kinetic += S(0.5) * (bone.mass * vc.squaredNorm() + p.omega.dot(p.R * bone.inertia * p.R.transpose() * p.omega));
+      e.kinetic +=
+          S(0.5) * (bone.mass * vc.squaredNorm() + p.omega.dot(p.R * bone.inertia * p.R.transpose() * p.omega));
       e.gravity -= bone.mass * gravity.dot(c);
     }
     for (index d = 0; d < dof_count_; ++d) {
@@ -229,7 +230,8 @@ class Skeleton {
     detail::require(std::isfinite(static_cast<double>(b.mass)) && b.mass >= 0,
                     "bone '" + b.name + "': mass must be >= 0, got " + std::to_string(b.mass));
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 3, 3>> es(b.inertia.template cast<double>());
-    detail::require(b.inertia.allFinite() && (b.inertia - b.inertia.transpose()).norm() <= 1e-9 * (1 + b.inertia.norm()) &&
+    detail::require(b.inertia.allFinite() &&
+                        (b.inertia - b.inertia.transpose()).norm() <= 1e-9 * (1 + b.inertia.norm()) &&
                         es.eigenvalues().minCoeff() >= -1e-12,
                     "bone '" + b.name + "': inertia must be symmetric positive semi-definite");
     return b;

@@ -37,27 +37,27 @@ struct is_tissue : std::false_type {};
 
 template <class T>
 struct is_tissue<
-    T, std::void_t<typename T::scalar,
-                   decltype(std::declval<const T&>().point_count()),
-                   decltype(std::declval<T&>().bind(std::declval<const Skeleton<typename T::scalar>&>())),
-                   decltype(std::declval<T&>().initial_state(std::declval<const Pose<typename T::scalar>*>(),
-                                                                   std::declval<Points<typename T::scalar>>(),
-                                                                   std::declval<Points<typename T::scalar>>())),
-                   decltype(std::declval<const T&>().accelerations(
-                       std::declval<const Serial&>(), typename T::scalar{},
-                       std::declval<Points<const typename T::scalar>>(), std::declval<Points<const typename T::scalar>>(),
-                       std::declval<Points<typename T::scalar>>(), std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
-                   decltype(std::declval<const T&>().constrain(std::declval<const Pose<typename T::scalar>*>(),
-                                                               std::declval<Points<typename T::scalar>>(),
-                                                               std::declval<Points<typename T::scalar>>())),
-                   decltype(std::declval<const T&>().attachment_forces(std::declval<Points<const typename T::scalar>>(),
-                                                                       std::declval<Points<const typename T::scalar>>(),
-                                                                       probe_sink{})),
-                   decltype(std::declval<const T&>().energy(std::declval<const Serial&>(),
+    T,
+    std::void_t<
+        typename T::scalar, decltype(std::declval<const T&>().point_count()),
+        decltype(std::declval<T&>().bind(std::declval<const Skeleton<typename T::scalar>&>())),
+        decltype(std::declval<T&>().initial_state(std::declval<const Pose<typename T::scalar>*>(),
+                                                  std::declval<Points<typename T::scalar>>(),
+                                                  std::declval<Points<typename T::scalar>>())),
+        decltype(std::declval<const T&>().accelerations(
+            std::declval<const Serial&>(), typename T::scalar{}, std::declval<Points<const typename T::scalar>>(),
+            std::declval<Points<const typename T::scalar>>(), std::declval<Points<typename T::scalar>>(),
+            std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
+        decltype(std::declval<const T&>().constrain(std::declval<const Pose<typename T::scalar>*>(),
+                                                    std::declval<Points<typename T::scalar>>(),
+                                                    std::declval<Points<typename T::scalar>>())),
+        decltype(std::declval<const T&>().attachment_forces(std::declval<Points<const typename T::scalar>>(),
                                                             std::declval<Points<const typename T::scalar>>(),
-                                                            std::declval<Points<const typename T::scalar>>(),
-                                                            std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
-                   decltype(std::declval<const T&>().describe_point(index{}))>> : std::true_type {};
+                                                            probe_sink{})),
+        decltype(std::declval<const T&>().energy(
+            std::declval<const Serial&>(), std::declval<Points<const typename T::scalar>>(),
+            std::declval<Points<const typename T::scalar>>(), std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
+        decltype(std::declval<const T&>().describe_point(index{}))>> : std::true_type {};
 
 }  // namespace detail
 

@@ -30,13 +30,13 @@ struct MuscleSpec {
   std::string name;
   Attachment<S> origin;
   Attachment<S> insertion;
-  index segments = 8;       ///< springs in series; the chain has segments + 1 points
-  S mass = 0;               ///< total mass [kg], split equally over the points
+  index segments = 8;         ///< springs in series; the chain has segments + 1 points
+  S mass = 0;                 ///< total mass [kg], split equally over the points
   std::vector<S> point_mass;  ///< optional per-point masses [kg] (segments + 1), overrides `mass`
-  S stiffness = 0;          ///< whole-muscle stiffness k_m [N/m]; each spring has k = segments k_m
-  S damping = 0;            ///< damper on each spring's length rate D [N s/m]
-  S max_force = 0;          ///< F_max [N]
-  S rest_length = 0;        ///< whole-muscle rest length [m]; 0 takes the initial length
+  S stiffness = 0;            ///< whole-muscle stiffness k_m [N/m]; each spring has k = segments k_m
+  S damping = 0;              ///< damper on each spring's length rate D [N s/m]
+  S max_force = 0;            ///< F_max [N]
+  S rest_length = 0;          ///< whole-muscle rest length [m]; 0 takes the initial length
   /// Optional initial axis in world coordinates, segments + 1 points; empty: the straight
   /// line between the attachments at the initial pose.
   std::vector<Eigen::Matrix<S, 3, 1>> path;
@@ -59,15 +59,18 @@ class SpringMuscle {
                       who + "stiffness must be > 0, got " + std::to_string(m.stiffness));
       detail::require(std::isfinite(double(m.damping)) && m.damping >= 0, who + "damping must be >= 0");
       detail::require(std::isfinite(double(m.max_force)) && m.max_force >= 0, who + "max_force must be >= 0");
-      detail::require(std::isfinite(double(m.rest_length)) && m.rest_length >= 0,
-                      who + "rest_length must be > 0 (or 0 for the initial length), got " + std::to_string(m.rest_length));
+      detail::require(
+          std::isfinite(double(m.rest_length)) && m.rest_length >= 0,
+          who + "rest_length must be > 0 (or 0 for the initial length), got " + std::to_string(m.rest_length));
       if (m.point_mass.empty()) {
-        detail::require(std::isfinite(double(m.mass)) && m.mass > 0, who + "mass must be > 0, got " + std::to_string(m.mass));
+        detail::require(std::isfinite(double(m.mass)) && m.mass > 0,
+                        who + "mass must be > 0, got " + std::to_string(m.mass));
       } else {
         detail::require(static_cast<index>(m.point_mass.size()) == m.segments + 1,
                         who + "point_mass needs segments + 1 entries");
         for (S pm : m.point_mass)
-          detail::require(std::isfinite(double(pm)) && pm > 0, who + "every point mass must be > 0, got " + std::to_string(pm));
+          detail::require(std::isfinite(double(pm)) && pm > 0,
+                          who + "every point mass must be > 0, got " + std::to_string(pm));
       }
       detail::require(m.path.empty() || static_cast<index>(m.path.size()) == m.segments + 1,
                       who + "path needs segments + 1 points");
@@ -105,7 +108,8 @@ class SpringMuscle {
   /// Sets the activation of muscle m; a must lie in [0, 1].
   void set_activation(index m, S a) {
     detail::require(m >= 0 && m < muscle_count(), "set_activation: no muscle " + std::to_string(m));
-    detail::require(a >= 0 && a <= 1, "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a));
+    detail::require(a >= 0 && a <= 1,
+                    "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a));
     activation_[static_cast<std::size_t>(m)] = a;
     update_springs(m);
   }
@@ -170,7 +174,7 @@ class SpringMuscle {
 
   /// The accelerations kernel over the given views (for benchmarks and custom loops).
   kernels::SpringChainAccel<S> kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    return {x.x, x.y, x.z, v.x, v.y, v.z, k_.data(), rest_eff_.data(), damping_.data(), inv_mass_.data(),
+    return {x.x, x.y, x.z, v.x,  v.y,  v.z,  k_.data(), rest_eff_.data(), damping_.data(), inv_mass_.data(),
             a.x, a.y, a.z, g(0), g(1), g(2), n_};
   }
 

@@ -1,0 +1,39 @@
+// Compiles the GPU-ready layers (core, exec, kernels, integrate) with nvcc, and instantiates
+// every kernel in a __global__ function so that its device code is generated.
+#include <sinew/core/config.hpp>
+#include <sinew/core/error.hpp>
+#include <sinew/core/math.hpp>
+#include <sinew/core/view.hpp>
+#include <sinew/exec/concept.hpp>
+#include <sinew/exec/openmp.hpp>
+#include <sinew/exec/reduce.hpp>
+#include <sinew/exec/serial.hpp>
+#include <sinew/integrate/concept.hpp>
+#include <sinew/integrate/explicit_euler.hpp>
+#include <sinew/integrate/problems.hpp>
+#include <sinew/integrate/rk4.hpp>
+#include <sinew/integrate/semi_implicit_euler.hpp>
+#include <sinew/integrate/velocity_verlet.hpp>
+#include <sinew/kernels/spring.hpp>
+#include <sinew/kernels/update.hpp>
+
+template <class Kernel>
+__global__ void run(Kernel k, sinew::index n) {
+  const sinew::index i = blockIdx.x * static_cast<sinew::index>(blockDim.x) + threadIdx.x;
+  if (i < n) k(i);
+}
+
+template <class S>
+void instantiate() {
+  using namespace sinew::kernels;
+  run<<<1, 1>>>(SpringChainAccel<S>{}, 0);
+  run<<<1, 1>>>(ExplicitEulerUpdate<S>{}, 0);
+  run<<<1, 1>>>(SymplecticEulerUpdate<S>{}, 0);
+  run<<<1, 1>>>(VerletDrift<S>{}, 0);
+  run<<<1, 1>>>(VerletKick<S>{}, 0);
+  run<<<1, 1>>>(Rk4Stage<S>{}, 0);
+  run<<<1, 1>>>(Rk4Finish<S>{}, 0);
+}
+
+template void instantiate<float>();
+template void instantiate<double>();

@@ -1,0 +1,41 @@
+// Execution policies: every index runs once, and reductions are bitwise the same on any
+// policy and thread count.
+#include <cmath>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <sinew/exec/concept.hpp>
+#include <sinew/exec/openmp.hpp>
+#include <sinew/exec/serial.hpp>
+
+TEMPLATE_TEST_CASE("for_each: every index is visited exactly once", "[exec]", sinew::Serial, sinew::OpenMP) {
+  for (sinew::index n : {0, 1, 17, 100000}) {
+    std::vector<int> hits(static_cast<std::size_t>(n), 0);
+    int* h = hits.data();
+    TestType policy{};
+    if constexpr (std::is_same_v<TestType, sinew::OpenMP>) policy.serial_below = 0;
+    sinew::for_each(policy, n, [=](sinew::index i) { h[i] += 1; });
+    CHECK(std::count(hits.begin(), hits.end(), 1) == n);
+  }
+}
+
+TEST_CASE("reduce: bitwise equal on Serial and on 1 and 2 OpenMP threads", "[exec]") {
+  // terms of very different size make the sum depend on the order of additions
+  const sinew::index n = 1000003;
+  auto term = [](sinew::index i) { return std::sin(double(i)) * std::pow(10.0, double(i % 13) - 6); };
+  const double serial = sinew::reduce(sinew::Serial{}, n, 0.0, term);
+  const double one = sinew::reduce(sinew::OpenMP{0, 1}, n, 0.0, term);
+  const double two = sinew::reduce(sinew::OpenMP{0, 2}, n, 0.0, term);
+  CHECK(serial == one);
+  CHECK(serial == two);
+  // and it is the sum: compare with a pairwise-free long double reference within rounding
+  long double ref = 0;
+  for (sinew::index i = 0; i < n; ++i) ref += term(i);
+  CHECK(serial == Approx(double(ref)).epsilon(1e-12));
+}
+
+TEST_CASE("execution concept: the built-in policies model it, a plain int does not", "[exec]") {
+  STATIC_REQUIRE(sinew::is_execution_policy_v<sinew::Serial>);
+  STATIC_REQUIRE(sinew::is_execution_policy_v<sinew::OpenMP>);
+  STATIC_REQUIRE_FALSE(sinew::is_execution_policy_v<int>);
+}

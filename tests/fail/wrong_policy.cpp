@@ -1,0 +1,20 @@
+// Must not compile unless SINEW_FAIL_OK is defined: each SINEW_FAIL_* puts a wrong policy in a
+// slot of the scene, which the scene rejects with its static_assert message.
+#include <sinew/sinew.hpp>
+
+using S = double;
+using M = sinew::SpringMuscle<S>;
+
+#if defined(SINEW_FAIL_INTEGRATOR)
+using Bad = sinew::Scene<int, sinew::NoCollision, sinew::Serial, M>;
+#elif defined(SINEW_FAIL_COLLISION)
+using Bad = sinew::Scene<sinew::RK4, float, sinew::Serial, M>;
+#elif defined(SINEW_FAIL_EXECUTION)
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, double, M>;
+#elif defined(SINEW_FAIL_TISSUE)
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, sinew::Serial>;
+#else
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, M>;
+#endif
+
+int main() { return sizeof(Bad) > 0 ? 0 : 1; }

@@ -1,0 +1,128 @@
+// Scene: the knee flexes from the biceps femoris, the step is deterministic across threads,
+// instability is caught and named, and bad options are rejected.
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <sinew/sinew.hpp>
+
+#include "../support/chain.hpp"
+
+namespace {
+
+using S = double;
+template <class I, class E = sinew::Serial>
+using KneeScene = sinew::Scene<I, sinew::NoCollision, E, sinew::SpringMuscle<S>>;
+
+template <class I, class E = sinew::Serial>
+KneeScene<I, E> knee_scene(S dt = 1e-4, E exec = {}) {
+  auto leg = sinew::model::leg_skeleton<S>();
+  sinew::SceneOptions<S> o;
+  o.dt = dt;
+  return KneeScene<I, E>(leg, o, sinew::SpringMuscle<S>(sinew::model::knee_muscles<S>(leg)), I{}, {}, exec);
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("Scene: contracting the biceps femoris flexes the knee and stretches the quadriceps", "[scene]",
+                   sinew::SemiImplicitEuler, sinew::VelocityVerlet, sinew::RK4) {
+  auto scene = knee_scene<TestType>();
+  auto& m = scene.template tissue<0>();
+  const auto rf = m.muscle_index("rectus_femoris"), vl = m.muscle_index("vastus_lateralis");
+  const S rf0 = m.length(scene.template positions<0>(), rf), vl0 = m.length(scene.template positions<0>(), vl);
+  m.set_activation(m.muscle_index("biceps_femoris_long"), 0.7);
+  m.set_activation(m.muscle_index("biceps_femoris_short"), 0.7);
+  const sinew::index knee = scene.skeleton().joint_index("knee");
+  // the flexors pull behind the knee axis: a positive (flexing) torque, then a flexed knee
+  scene.advance(0.01);
+  CHECK(scene.muscle_torques()[0] > 0);
+  scene.advance(0.4);
+  CHECK(scene.joint_angle(knee) > 20 * M_PI / 180);
+  // the passive quadriceps lengthen as the patella rolls forward over the knee
+  CHECK(m.length(scene.template positions<0>(), rf) > rf0);
+  CHECK(m.length(scene.template positions<0>(), vl) > vl0);
+  CHECK(m.activation(rf) == 0);
+}
+
+TEST_CASE("Scene: results are bitwise the same on Serial and on 1 and 2 OpenMP threads", "[scene]") {
+  auto run = [](auto scene) {
+    auto& m = scene.template tissue<0>();
+    m.set_activation(0, 0.6);
+    m.set_activation(1, 0.6);
+    for (int i = 0; i < 2000; ++i) scene.step();
+    const auto x = scene.template positions<0>();
+    std::vector<S> out(x.x, x.x + 3 * x.size);
+    out.push_back(scene.joint_angle(1));
+    return out;
+  };
+  const auto serial = run(knee_scene<sinew::SemiImplicitEuler>());
+  const auto one = run(knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{0, 1}));
+  const auto two = run(knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{0, 2}));
+  REQUIRE(serial.size() == one.size());
+  CHECK(std::memcmp(serial.data(), one.data(), serial.size() * sizeof(S)) == 0);
+  CHECK(std::memcmp(serial.data(), two.data(), serial.size() * sizeof(S)) == 0);
+}
+
+TEST_CASE("Scene: a step that blows up stops with the step, the tissue and the element", "[scene][stability]") {
+  // a stiff chain with light points: w = 2 sqrt(k/m) ~ 2.8e3 rad/s, far beyond 2/dt = 200
+  auto spec = sinew::test::hanging_chain<S>(4, 1e4, 0.01, 0.01, 0.4, 0.38, 0.0);
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-2;
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>({spec}));
+  sinew::index failed_at = -1;
+  try {
+    for (int i = 0; i < 10000; ++i) {
+      scene.step();
+      // whatever the caller sees after a step that returned is finite
+      const auto x = scene.positions<0>();
+      for (sinew::index p = 0; p < x.size; ++p) REQUIRE(std::isfinite(x.z[p]));
+    }
+  } catch (const sinew::Unstable& e) {
+    failed_at = e.step();
+    CHECK_THAT(e.what(), Catch::Contains("muscle 'chain'") && Catch::Contains("point"));
+    CHECK(e.element() >= 1);
+  }
+  CHECK(failed_at > 0);
+  CHECK(failed_at < 100);  // the energy bound trips long before the overflow to Inf
+}
+
+TEST_CASE("Scene: the same stiff chain is stable at a step below 2/w", "[scene][stability]") {
+  auto spec = sinew::test::hanging_chain<S>(4, 1e4, 0.01, 0.01, 0.4, 0.38, 0.0);
+  sinew::SceneOptions<S> o;
+  o.dt = 2e-4;  // w dt ~ 0.57 < 2
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>({spec}));
+  CHECK_NOTHROW(scene.advance(1.0));
+}
+
+TEST_CASE("Scene: bad options are rejected with a message that names them", "[scene][input]") {
+  CHECK_THROWS_WITH(knee_scene<sinew::RK4>(0.0), Catch::Contains("dt must be > 0"));
+  CHECK_THROWS_WITH(knee_scene<sinew::RK4>(-1e-3), Catch::Contains("dt must be > 0"));
+  CHECK_THROWS_WITH(knee_scene<sinew::RK4>(std::nan("")), Catch::Contains("dt must be > 0"));
+}
+
+namespace {
+
+/// The simplest user policy: explicit Euler written outside the library.
+struct MyEuler {
+  static constexpr int scratch_arrays = 1;
+  template <class Sys, class Exec>
+  void step(Sys& sys, const Exec& exec, typename Sys::scalar t, typename Sys::scalar h,
+            sinew::Workspace<typename Sys::scalar> ws) const {
+    const auto s = sys.state();
+    sys.accelerations(t, s, ws[0]);
+    sinew::for_each(exec, s.n, sinew::kernels::ExplicitEulerUpdate<typename Sys::scalar>{s.q, s.v, ws[0], h});
+    sys.constrain(s);
+  }
+};
+}  // namespace
+
+TEST_CASE("Scene: a user-written integrator plugs in", "[scene]") {
+  STATIC_REQUIRE(sinew::is_integrator_v<MyEuler, double>);
+  auto mine = knee_scene<MyEuler>();
+  auto lib = knee_scene<sinew::ExplicitEuler>();
+  for (int i = 0; i < 100; ++i) mine.step(), lib.step();
+  CHECK(mine.joint_angle(1) == lib.joint_angle(1));
+}
