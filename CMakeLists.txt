@@ -16,6 +16,12 @@ target_include_directories(sinew INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(sinew INTERFACE Eigen3::Eigen)
+# sqrt sets errno by default, which keeps GCC from vectorizing the tissue kernels; sinew never
+# reads errno (docs/architecture.md, "Vectorization")
+option(SINEW_NO_MATH_ERRNO "Compile users of sinew::sinew with -fno-math-errno" ON)
+if(SINEW_NO_MATH_ERRNO)
+  target_compile_options(sinew INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
+endif()
 option(SINEW_USE_OPENMP "Link sinew::sinew to OpenMP where it is found" ON)
 set(SINEW_CONFIG_DEPENDENCIES "")
 if(SINEW_USE_OPENMP AND OpenMP_CXX_FOUND)

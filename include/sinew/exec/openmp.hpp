@@ -37,14 +37,17 @@ inline int thread_count(const OpenMP& p) {
 /// Calls `kernel(i)` for i in [0, n); each i runs exactly once, on some thread.
 template <class Kernel>
 inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
+  // a local copy keeps the kernel's pointers in registers; iterations are independent
+  const Kernel k = kernel;
   if (n < p.serial_below) {
-    for (index i = 0; i < n; ++i) kernel(i);
+    SINEW_SIMD_LOOP
+    for (index i = 0; i < n; ++i) k(i);
     return;
   }
 #if defined(_OPENMP)
-#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
+#pragma omp parallel for simd schedule(static) num_threads(detail::thread_count(p))
 #endif
-  for (index i = 0; i < n; ++i) kernel(i);
+  for (index i = 0; i < n; ++i) k(i);
 }
 
 /// Sums `term(i)` over [0, n) block by block; the blocks are summed in order, so the result is

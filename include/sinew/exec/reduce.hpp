@@ -4,6 +4,16 @@
 
 #include "sinew/core/config.hpp"
 
+/// Marks a for_each loop as free of dependences between iterations, so that it vectorizes
+/// without alias checks. The Execution concept requires kernels to be such loops.
+#if defined(_OPENMP)
+#define SINEW_SIMD_LOOP _Pragma("omp simd")
+#elif defined(__GNUC__) && !defined(__clang__)
+#define SINEW_SIMD_LOOP _Pragma("GCC ivdep")
+#else
+#define SINEW_SIMD_LOOP
+#endif
+
 namespace sinew::detail {
 
 /// Elements per reduction block. Fixed, so that sums are bitwise equal on any thread count.

@@ -12,7 +12,10 @@ struct Serial {};
 /// Calls `kernel(i)` for i in [0, n), in order.
 template <class Kernel>
 inline void for_each(const Serial&, index n, const Kernel& kernel) {
-  for (index i = 0; i < n; ++i) kernel(i);
+  // a local copy keeps the kernel's pointers in registers; iterations are independent
+  const Kernel k = kernel;
+  SINEW_SIMD_LOOP
+  for (index i = 0; i < n; ++i) k(i);
 }
 
 /// Sums `term(i)` over i in [0, n) in fixed blocks, so that the result does not depend on the

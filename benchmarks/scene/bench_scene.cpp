@@ -1,0 +1,88 @@
+// A muscle-only scene (no skin, no collision, no joints) against a hand-written loop that does
+// the same work: the spring-chain accelerations and a symplectic Euler update. What the scene
+// leaves out must cost nothing. Also the knee scene in simulated seconds per wall second.
+#include <sinew/sinew.hpp>
+
+#include "../support.hpp"
+
+namespace {
+
+using S = double;
+
+/// `chains` free-hanging chains of 16 springs each, attached to the world.
+std::vector<sinew::MuscleSpec<S>> chains(int count) {
+  std::vector<sinew::MuscleSpec<S>> out;
+  for (int c = 0; c < count; ++c) {
+    sinew::MuscleSpec<S> m;
+    m.name = "chain" + std::to_string(c);
+    m.origin = {0, {S(c) * S(0.01), 0, 0}};
+    m.segments = 16;
+    m.mass = 0.1;
+    m.stiffness = 100;
+    m.damping = 0.5;
+    for (int i = 0; i <= 16; ++i) m.path.push_back({S(c) * S(0.01), 0, -S(i) * S(0.02)});
+    out.push_back(m);
+  }
+  return out;
+}
+
+void BM_MuscleScene(benchmark::State& state) {
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-4;
+  o.check_interval = 0;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>(chains(int(state.range(0)))));
+  for (auto _ : state) scene.step();
+  sinew::bench::per_element(state, double(scene.tissue<0>().point_count()));
+}
+
+/// The same work written by hand over the same arrays: gather, constrain, update.
+void BM_HandLoop(benchmark::State& state) {
+  sinew::SpringMuscle<S> m(chains(int(state.range(0))));
+  sinew::Skeleton<S> sk;
+  m.bind(sk);
+  const sinew::index n = m.point_count();
+  std::vector<S> q(3 * n), v(3 * n), a(3 * n);
+  const sinew::Pose<S> root{};
+  m.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+  const auto x = sinew::points_in_blocks(q.data(), n), vel = sinew::points_in_blocks(v.data(), n);
+  const auto kern = m.kernel(x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, -9.81});
+  const S h = 1e-4;
+  for (auto _ : state) {
+    // the same vectorization hint the execution policies give
+#pragma omp simd
+    for (sinew::index i = 0; i < n - 2; ++i) kern(i);
+    kern.boundary(0);
+    kern.boundary(n - 1);
+#pragma omp simd
+    for (sinew::index i = 0; i < 3 * n; ++i) {
+      v[i] += h * a[i];
+      q[i] += h * v[i];
+    }
+    m.constrain(&root, x, vel);
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(n));
+}
+
+/// The knee scene of the example: simulated seconds per wall second ("x_realtime").
+template <class I>
+void BM_KneeScene(benchmark::State& state) {
+  auto leg = sinew::model::leg_skeleton<S>();
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-4;
+  sinew::Scene<I, sinew::NoCollision, sinew::OpenMP, sinew::SpringMuscle<S>> scene(
+      leg, o, sinew::SpringMuscle<S>(sinew::model::knee_muscles<S>(leg)));
+  scene.template tissue<0>().set_activation(0, 0.5);
+  scene.template tissue<0>().set_activation(1, 0.5);
+  for (auto _ : state) scene.step();
+  state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_MuscleScene)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
+BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeScene, sinew::RK4)->UseRealTime();
+BENCHMARK_MAIN();

@@ -1,0 +1,11 @@
+# A project of a user's own that finds an installed sinew (or adds its source tree).
+cmake_minimum_required(VERSION 3.25)
+project(consumer LANGUAGES CXX)
+set(CONSUMER_SINEW_SOURCE "" CACHE PATH "A sinew source tree to add_subdirectory instead of find_package")
+if(CONSUMER_SINEW_SOURCE)
+  add_subdirectory(${CONSUMER_SINEW_SOURCE} sinew)
+else()
+  find_package(sinew CONFIG REQUIRED)
+endif()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE sinew::sinew)

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The Quick start's two commands:
+#   scripts/dev.sh knee   set up, build, run the knee flexion (writes out/knee/)
+#   scripts/dev.sh test   set up, build, run every test, then again under ASan and UBSan
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs=$(nproc 2>/dev/null || echo 2)
+
+case "${1:-}" in
+  knee)
+    shift
+    bash scripts/setup.sh
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_BENCHMARKS=OFF \
+      -DSINEW_CHECK_HEADERS=OFF
+    cmake --build build -j "$jobs" --target knee_flexion
+    ./build/examples/knee_flexion --out out/knee "$@"
+    ;;
+  test)
+    bash scripts/setup.sh --test
+    # release build: tests, examples, benchmarks, header checks
+    cmake -S . -B build-test -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=ON -DSINEW_BUILD_BENCHMARKS=ON \
+      -DSINEW_BUILD_EXAMPLES=ON -DSINEW_CHECK_HEADERS=ON
+    cmake --build build-test -j "$jobs"
+    ctest --test-dir build-test -j "$jobs" --output-on-failure
+    ./build-test/examples/custom_integrator
+    # the consumer example: install, then find_package(sinew) from a separate project
+    cmake --install build-test --prefix build-test/prefix >/dev/null
+    cmake -S examples/consumer -B build-test/consumer -DCMAKE_PREFIX_PATH="$PWD/build-test/prefix"
+    cmake --build build-test/consumer -j "$jobs"
+    ./build-test/consumer/consumer
+    cmake -S examples/consumer -B build-test/consumer-subdir -DCONSUMER_SINEW_SOURCE="$PWD"
+    cmake --build build-test/consumer-subdir -j "$jobs" --target consumer
+    ./build-test/consumer-subdir/consumer
+    # sanitizers: AddressSanitizer and UndefinedBehaviorSanitizer over the same tests
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSINEW_BUILD_TESTS=ON -DSINEW_BUILD_BENCHMARKS=OFF \
+      -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF \
+      -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    cmake --build build-asan -j "$jobs"
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --test-dir build-asan -j "$jobs" --output-on-failure -E "compile-fail|format"
+    ;;
+  *)
+    echo "usage: scripts/dev.sh knee [knee_flexion options] | scripts/dev.sh test" >&2
+    exit 2
+    ;;
+esac
