@@ -76,3 +76,12 @@ if(SINEW_CLANG_FORMAT)
 else()
   message(STATUS "sinew: clang-format not found; the format check is skipped")
 endif()
+
+# each concept page ends with a user-written policy that compiles
+foreach(page IN ITEMS integrator tissue collision execution)
+  add_test(NAME "docs: the example of docs/concepts/${page}.md compiles"
+    COMMAND ${CMAKE_COMMAND} -DPAGE=${PROJECT_SOURCE_DIR}/docs/concepts/${page}.md
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/concept_${page}.cpp -DCXX=${CMAKE_CXX_COMPILER}
+      "-DFLAGS=-std=c++17 -fopenmp -I${PROJECT_SOURCE_DIR}/include -I${EIGEN3_INCLUDE_DIR}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_snippet.cmake)
+endforeach()

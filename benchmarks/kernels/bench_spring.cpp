@@ -50,6 +50,24 @@ void BM_SpringChain(benchmark::State& state) {
   sinew::bench::bandwidth(state, double(n) * 13 * sizeof(S));
 }
 
+/// The blocked kernel: each spring computed once.
+template <class S>
+void BM_SpringChainBlocked(benchmark::State& state) {
+  const sinew::index n = state.range(0);
+  Chain<S> c(n + 1);
+  const sinew::kernels::SpringChainAccelBlocked<S> kern{c.kernel()};
+  const sinew::OpenMP exec{0, int(state.range(1))};
+  for (auto _ : state) {
+    sinew::for_each(exec, kern.blocks(), kern);
+    kern.chain.boundary(0);
+    kern.chain.boundary(n);
+    benchmark::DoNotOptimize(c.ax.data());
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(n));
+  sinew::bench::bandwidth(state, double(n) * 13 * sizeof(S));
+}
+
 /// The plain reference: array of structures, one spring at a time, scatter to both ends.
 template <class S>
 void BM_SpringReference(benchmark::State& state) {
@@ -89,6 +107,8 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK_TEMPLATE(BM_SpringChain, float)->Apply(sizes_threads)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SpringChain, double)->Apply(sizes_threads)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_SpringChainBlocked, float)->Apply(sizes_threads)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_SpringChainBlocked, double)->Apply(sizes_threads)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SpringReference, float)->Apply(sizes)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SpringReference, double)->Apply(sizes)->UseRealTime();
 BENCHMARK_MAIN();

@@ -1,5 +1,6 @@
 // Spring kernels: tension against a hand computation, and the chain gather against per-spring
 // forces summed by hand.
+#include <cmath>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -39,4 +40,38 @@ TEMPLATE_TEST_CASE("SpringChainAccel: each point sums its two springs", "[kernel
   // gravity is added to every point
   CHECK(az[0] == Approx(-1));
   CHECK(az[2] == Approx(-1));
+}
+
+TEMPLATE_TEST_CASE("SpringChainAccelBlocked: the same accelerations as the per-point kernel", "[kernels]", float,
+                   double) {
+  using S = TestType;
+  // 1000 points: several blocks of 256 and a partial last block; each spring's force is the
+  // same expression in both kernels, so the results are bitwise equal
+  const sinew::index n = 1000;
+  std::vector<S> x(n), y(n), z(n), vx(n), vy(n), vz(n), k(n - 1), rest(n - 1), d(n - 1), inv_m(n);
+  for (sinew::index i = 0; i < n; ++i) {
+    x[i] = S(0.01) * S(i) + S(0.003) * std::sin(S(i));
+    y[i] = S(0.002) * std::cos(S(3 * i));
+    z[i] = -S(0.001) * S(i % 7);
+    vx[i] = std::sin(S(5 * i)), vy[i] = std::cos(S(2 * i)), vz[i] = S(0.1);
+    inv_m[i] = i % 97 == 0 ? S(0) : S(1) + S(i % 5);
+    if (i + 1 < n) k[i] = i % 100 == 99 ? S(0) : S(500), rest[i] = S(0.009), d[i] = S(0.5);
+  }
+  std::vector<S> a1(3 * n), a2(3 * n);
+  auto make = [&](std::vector<S>& a) {
+    return sinew::kernels::SpringChainAccel<S>{
+        x.data(),         y.data(),    z.data(), vx.data(),    vy.data(), vz.data(),
+        k.data(),         rest.data(), d.data(), inv_m.data(), a.data(),  a.data() + n,
+        a.data() + 2 * n, 0,           0,        S(-9.81),     n};
+  };
+  const auto per_point = make(a1);
+  for (sinew::index i = 0; i < n - 2; ++i) per_point(i);
+  const sinew::kernels::SpringChainAccelBlocked<S> blocked{make(a2)};
+  CHECK(blocked.blocks() == 4);
+  for (sinew::index b = 0; b < blocked.blocks(); ++b) blocked(b);
+  for (sinew::index i = 1; i < n - 1; ++i) {
+    REQUIRE(a1[i] == a2[i]);
+    REQUIRE(a1[n + i] == a2[n + i]);
+    REQUIRE(a1[2 * n + i] == a2[2 * n + i]);
+  }
 }

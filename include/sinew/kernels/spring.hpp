@@ -99,4 +99,29 @@ struct SpringChainAccel {
   }
 };
 
+/// The same accelerations as SpringChainAccel, a block of `block_size` interior points per
+/// call, so that each spring is computed once (for the block's points and the one before)
+/// instead of once from each end. `operator()(b)` handles the interior points
+/// [1 + b B, min(1 + (b + 1) B, n - 1)); the boundary points stay with `chain.boundary`.
+/// For CPU loops; a GPU launch takes SpringChainAccel, one thread per point.
+template <class S, int B = 256>
+struct SpringChainAccelBlocked {
+  static constexpr int block_size = B;
+  SpringChainAccel<S> chain;
+
+  /// Number of blocks for the interior points of the chain.
+  SINEW_HD index blocks() const { return chain.n > 2 ? (chain.n - 2 + B - 1) / B : 0; }
+
+  SINEW_HD void operator()(index b) const {
+    const index first = 1 + b * B;
+    const index last = first + B < chain.n - 1 ? first + B : chain.n - 1;
+    const index m = last - first;
+    // the force of springs first-1 .. last-1 on their first point
+    S fx[B + 1], fy[B + 1], fz[B + 1];
+    for (index j = 0; j <= m; ++j) chain.pull(first - 1 + j, fx[j], fy[j], fz[j]);
+    // each point: its right spring minus its left spring
+    for (index i = 0; i < m; ++i) chain.write(first + i, fx[i + 1] - fx[i], fy[i + 1] - fy[i], fz[i + 1] - fz[i]);
+  }
+};
+
 }  // namespace sinew::kernels

@@ -166,10 +166,11 @@ class SpringMuscle {
   /// Accelerations of every point: the spring-chain gather plus gravity.
   template <class Exec>
   void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    const kernels::SpringChainAccel<S> kern = kernel(x, v, a, g);
-    for_each(exec, n_ - 2, kern);
-    kern.boundary(0);
-    if (n_ > 1) kern.boundary(n_ - 1);
+    // interior points in blocks (each spring computed once), then the two chain ends
+    const kernels::SpringChainAccelBlocked<S> blocked{kernel(x, v, a, g)};
+    for_each(exec, blocked.blocks(), blocked);
+    blocked.chain.boundary(0);
+    blocked.chain.boundary(n_ - 1);
   }
 
   /// The accelerations kernel over the given views (for benchmarks and custom loops).
