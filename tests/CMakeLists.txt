@@ -3,6 +3,7 @@ include(Catch)
 
 # one executable per test file; tests/ mirrors include/sinew/
 set(SINEW_TEST_SOURCES
+  core/test_core.cpp
   exec/test_exec.cpp
   kernels/test_spring.cpp
   integrate/test_integrators.cpp

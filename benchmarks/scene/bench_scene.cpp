@@ -46,14 +46,14 @@ void BM_HandLoop(benchmark::State& state) {
   const sinew::Pose<S> root{};
   m.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
   const auto x = sinew::points_in_blocks(q.data(), n), vel = sinew::points_in_blocks(v.data(), n);
-  const auto kern = m.kernel(x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, -9.81});
+  const sinew::kernels::SpringChainAccelBlocked<S> kern{
+      m.kernel(x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, -9.81})};
   const S h = 1e-4;
   for (auto _ : state) {
+    for (sinew::index b = 0; b < kern.blocks(); ++b) kern(b);
+    kern.chain.boundary(0);
+    kern.chain.boundary(n - 1);
     // the same vectorization hint the execution policies give
-#pragma omp simd
-    for (sinew::index i = 0; i < n - 2; ++i) kern(i);
-    kern.boundary(0);
-    kern.boundary(n - 1);
 #pragma omp simd
     for (sinew::index i = 0; i < 3 * n; ++i) {
       v[i] += h * a[i];

@@ -132,6 +132,13 @@ class Skeleton {
     throw InvalidInput("sinew: no joint named '" + name + "'");
   }
 
+  /// Whether bone b can move: some joint between it and the root has a degree of freedom.
+  bool moves(index b) const {
+    for (index c = b; c > 0; c = joints_[static_cast<std::size_t>(c - 1)].spec.parent)
+      if (joints_[static_cast<std::size_t>(c - 1)].dof >= 0) return true;
+    return false;
+  }
+
   /// Initial generalised coordinates and velocities (from each joint's `angle`, `velocity`).
   void initial_state(S* theta, S* dtheta) const {
     for (index d = 0; d < dof_count_; ++d) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -122,6 +123,13 @@ class SpringMuscle {
         detail::require(at->bone >= -1 && at->bone < sk.bone_count(),
                         "muscle '" + m.name + "': attached to bone " + std::to_string(at->bone) +
                             ", but the skeleton has bones 0.." + std::to_string(sk.bone_count() - 1));
+    // only attachments on bones that can move put torques on joints
+    torque_ends_.clear();
+    for (index m = 0; m < muscle_count(); ++m) {
+      const MuscleSpec<S>& spec = muscle(m);
+      if (spec.origin.bone >= 0 && sk.moves(spec.origin.bone)) torque_ends_.push_back({m, true});
+      if (spec.insertion.bone >= 0 && sk.moves(spec.insertion.bone)) torque_ends_.push_back({m, false});
+    }
     bound_ = true;
   }
 
@@ -194,14 +202,17 @@ class SpringMuscle {
     }
   }
 
-  /// Calls sink(bone, world point, force) with the force each attached end exerts on its bone.
+  /// Calls sink(bone, world point, force) with the force each attached end exerts on its bone,
+  /// for the ends on bones that can move (found by bind()).
   template <class Sink>
   void attachment_forces(Points<const S> x, Points<const S> v, Sink&& sink) const {
-    for (index m = 0; m < muscle_count(); ++m) {
+    for (const auto& [m, origin] : torque_ends_) {
       const MuscleSpec<S>& spec = muscle(m);
       const index f = first_point(m), l = f + spec.segments;
-      if (spec.origin.bone >= 0) sink(spec.origin.bone, x.get(f), vec3(spring_force(x, v, f)));
-      if (spec.insertion.bone >= 0) sink(spec.insertion.bone, x.get(l), vec3(-spring_force(x, v, l - 1)));
+      if (origin)
+        sink(spec.origin.bone, x.get(f), vec3(spring_force(x, v, f)));
+      else
+        sink(spec.insertion.bone, x.get(l), vec3(-spring_force(x, v, l - 1)));
     }
   }
 
@@ -303,6 +314,8 @@ class SpringMuscle {
   // per point: inverse mass (0 when attached) and mass (0 when attached)
   std::vector<S> inv_mass_, mass_;
   std::vector<S> activation_;
+  // attached ends on moving bones: (muscle, whether it is the origin)
+  std::vector<std::pair<index, bool>> torque_ends_;
 };
 
 }  // namespace sinew
