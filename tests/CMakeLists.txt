@@ -6,6 +6,7 @@ set(SINEW_TEST_SOURCES
   core/test_core.cpp
   exec/test_exec.cpp
   kernels/test_spring.cpp
+  kernels/test_polar.cpp
   integrate/test_integrators.cpp
   skeleton/test_skeleton.cpp
   tissue/test_spring_muscle.cpp

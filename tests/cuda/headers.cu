@@ -14,6 +14,7 @@
 #include <sinew/integrate/rk4.hpp>
 #include <sinew/integrate/semi_implicit_euler.hpp>
 #include <sinew/integrate/velocity_verlet.hpp>
+#include <sinew/kernels/polar.hpp>
 #include <sinew/kernels/spring.hpp>
 #include <sinew/kernels/update.hpp>
 
@@ -24,7 +25,14 @@ __global__ void run(Kernel k, sinew::index n) {
 }
 
 template <class S>
+__global__ void fit(const Eigen::Matrix<S, 3, 3>* A, Eigen::Quaternion<S>* q, int n) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) sinew::kernels::extract_rotation(A[i], q[i]);
+}
+
+template <class S>
 void instantiate() {
+  fit<S><<<1, 1>>>(nullptr, nullptr, 0);
   using namespace sinew::kernels;
   run<<<1, 1>>>(SpringChainAccel<S>{}, 0);
   run<<<1, 1>>>(ExplicitEulerUpdate<S>{}, 0);

@@ -1,0 +1,103 @@
+// The rotation fit against Eigen's JacobiSVD: the closest rotation U diag(1, 1, det(U V^T)) V^T,
+// for well-conditioned, near-degenerate and reflected matrices.
+#include <cmath>
+#include <random>
+
+#include <Eigen/SVD>
+#include <catch2/catch.hpp>
+#include <sinew/kernels/polar.hpp>
+
+namespace {
+
+/// The rotation that maximises tr(R^T A) over SO(3), from the SVD (Kabsch).
+Eigen::Matrix3d closest_rotation(const Eigen::Matrix3d& A) {
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+Eigen::Matrix3d random_rotation(std::mt19937& rng) {
+  std::normal_distribution<double> n;
+  return Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
+}
+
+/// R diag(s) Q: a matrix with chosen singular values and random rotations either side.
+Eigen::Matrix3d with_singular_values(std::mt19937& rng, double s0, double s1, double s2) {
+  return random_rotation(rng) * Eigen::Vector3d(s0, s1, s2).asDiagonal() * random_rotation(rng);
+}
+
+}  // namespace
+
+TEST_CASE("extract_rotation: matches the SVD's closest rotation", "[kernels][polar]") {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  struct Case {
+    const char* name;
+    double s0, s1, s2;
+  };
+  // singular values: spread, near-degenerate (flattened to a plane, or nearly a line), and
+  // reflected (a negative one: det A < 0)
+  const Case cases[] = {{"well conditioned", 0, 0, 0},
+                        {"flattened", 1.5, 0.8, 1e-6},
+                        {"nearly a line", 1.0, 1e-3, 1e-4},
+                        {"reflected", 1.2, 0.9, -0.3},
+                        {"reflected, nearly flat", 1.0, 0.7, -1e-5}};
+  for (const Case& c : cases) {
+    SECTION(c.name) {
+      for (int k = 0; k < 200; ++k) {
+        const Eigen::Matrix3d A =
+            c.s0 == 0 ? with_singular_values(rng, u(rng), u(rng), u(rng)) : with_singular_values(rng, c.s0, c.s1, c.s2);
+        const Eigen::Matrix3d expected = closest_rotation(A);
+        // cold start from the identity: the hardest case, up to 100 iterations
+        Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+        sinew::kernels::extract_rotation(A, q, 100, 1e-12);
+        const Eigen::Matrix3d R = q.toRotationMatrix();
+        // a proper rotation with the optimum's objective tr(R^T A). Where A is nearly a line
+        // the turn about that line is ill-determined and moves the objective by at most
+        // 2 (s1 + |s2|), so there the line itself must be mapped right, and the objective
+        // come within that bound
+        CHECK(R.determinant() == Approx(1).epsilon(1e-12));
+        const double best = (expected.transpose() * A).trace();
+        if (c.s1 < 0.01 && c.s0 != 0) {
+          Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+          CHECK((R * svd.matrixV().col(0) - svd.matrixU().col(0)).norm() < 1e-6);
+          CHECK((R.transpose() * A).trace() >= best - 2 * (c.s1 + std::abs(c.s2)));
+        } else {
+          CHECK((R.transpose() * A).trace() == Approx(best).epsilon(1e-9));
+        }
+        if (c.s0 == 0) CHECK((R - expected).norm() < 1e-8);
+      }
+    }
+  }
+}
+
+TEST_CASE("extract_rotation: a warm start needs fewer iterations than a cold one", "[kernels][polar]") {
+  // each iteration shrinks the angle error by about 1 - (s_j + s_k) / tr(S), linearly, so a
+  // start 1e-3 rad away saves the iterations that a start from the identity spends on the
+  // first radian
+  std::mt19937 rng(11);
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Matrix3d R0 = random_rotation(rng);
+    // A = R0 S with S symmetric positive definite: its rotation is R0
+    const Eigen::Matrix3d A = R0 * Eigen::Vector3d(1.1, 0.95, 1.02).asDiagonal();
+    Eigen::Quaterniond warm(R0 * Eigen::AngleAxisd(1e-3, Eigen::Vector3d::UnitX()).toRotationMatrix());
+    Eigen::Quaterniond cold = Eigen::Quaterniond::Identity();
+    const int iw = sinew::kernels::extract_rotation(A, warm, 200, 1e-11);
+    const int ic = sinew::kernels::extract_rotation(A, cold, 200, 1e-11);
+    CHECK((warm.toRotationMatrix() - R0).norm() < 1e-9);
+    CHECK((cold.toRotationMatrix() - R0).norm() < 1e-9);
+    if (Eigen::AngleAxisd(R0).angle() > 0.5) CHECK(iw < ic);
+  }
+}
+
+TEST_CASE("extract_rotation: float gives the rotation to float precision", "[kernels][polar]") {
+  std::mt19937 rng(3);
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Matrix3d A = with_singular_values(rng, 1.3, 1.0, 0.7);
+    Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+    sinew::kernels::extract_rotation<float>(A.cast<float>(), q, 100, 1e-6f);
+    // float: about 1e-6 per entry after the last Newton step
+    CHECK((q.toRotationMatrix().cast<double>() - closest_rotation(A)).norm() < 1e-5);
+  }
+}
