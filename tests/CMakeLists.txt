@@ -10,6 +10,7 @@ set(SINEW_TEST_SOURCES
   integrate/test_integrators.cpp
   skeleton/test_skeleton.cpp
   tissue/test_spring_muscle.cpp
+  tissue/test_muscle_surface.cpp
   scene/test_scene.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)

@@ -15,4 +15,5 @@
 #include "sinew/model/leg.hpp"
 #include "sinew/scene/scene.hpp"
 #include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/muscle_surface.hpp"
 #include "sinew/tissue/spring_muscle.hpp"

@@ -16,6 +16,7 @@
 #include <sinew/integrate/velocity_verlet.hpp>
 #include <sinew/kernels/polar.hpp>
 #include <sinew/kernels/spring.hpp>
+#include <sinew/kernels/surface.hpp>
 #include <sinew/kernels/update.hpp>
 
 template <class Kernel>
@@ -31,8 +32,18 @@ __global__ void fit(const Eigen::Matrix<S, 3, 3>* A, Eigen::Quaternion<S>* q, in
 }
 
 template <class S>
+__global__ void frame(Eigen::Matrix<S, 3, 1>* n, const Eigen::Matrix<S, 3, 1>* t, S* s, int count) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i + 1 < count) {
+    n[i + 1] = sinew::kernels::transport(n[i], t[i], t[i + 1]);
+    s[i] = sinew::kernels::volume_scale(s[i], S(1));
+  }
+}
+
+template <class S>
 void instantiate() {
   fit<S><<<1, 1>>>(nullptr, nullptr, 0);
+  frame<S><<<1, 1>>>(nullptr, nullptr, nullptr, 0);
   using namespace sinew::kernels;
   run<<<1, 1>>>(SpringChainAccel<S>{}, 0);
   run<<<1, 1>>>(ExplicitEulerUpdate<S>{}, 0);
