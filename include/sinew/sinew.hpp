@@ -16,4 +16,5 @@
 #include "sinew/scene/scene.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/muscle_surface.hpp"
+#include "sinew/tissue/shape_matching_skin.hpp"
 #include "sinew/tissue/spring_muscle.hpp"

@@ -15,6 +15,7 @@
 #include <sinew/integrate/semi_implicit_euler.hpp>
 #include <sinew/integrate/velocity_verlet.hpp>
 #include <sinew/kernels/polar.hpp>
+#include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
 #include <sinew/kernels/surface.hpp>
 #include <sinew/kernels/update.hpp>
@@ -52,6 +53,8 @@ void instantiate() {
   run<<<1, 1>>>(VerletKick<S>{}, 0);
   run<<<1, 1>>>(Rk4Stage<S>{}, 0);
   run<<<1, 1>>>(Rk4Finish<S>{}, 0);
+  run<<<1, 1>>>(ElementFit<S>{}, 0);
+  run<<<1, 1>>>(PointGoalAccel<S>{}, 0);
 }
 
 template void instantiate<float>();

@@ -14,13 +14,13 @@ namespace sinew::kernels {
 /// from q (the last step's rotation). Each iteration turns R by
 /// \f[ \omega = \frac{\sum_i r_i \times a_i}{\left|\sum_i r_i \cdot a_i\right| + \epsilon} \f]
 /// (r_i, a_i the columns of R and A), which is a Newton step on the rotation's angle; it stops
-/// when |omega| < tol or after max_iter iterations. The result is always a proper rotation,
-/// also for a reflected A (det A < 0), where it converges to the closest rotation.
-/// Source: M. Mueller, J. Bender, N. Chentanez, M. Macklin, "A robust method to extract the
-/// rotational part of deformations", Motion in Games 2016, Algorithm 1.
+/// when |omega| < tol (default: 16 machine epsilons) or after max_iter iterations. The result is always a proper
+/// rotation, also for a reflected A (det A < 0), where it converges to the closest rotation. Source: M. Mueller, J.
+/// Bender, N. Chentanez, M. Macklin, "A robust method to extract the rotational part of deformations", Motion in Games
+/// 2016, Algorithm 1.
 template <class S>
 SINEW_HD inline int extract_rotation(const Eigen::Matrix<S, 3, 3>& A, Eigen::Quaternion<S>& q, int max_iter = 20,
-                                     S tol = S(1e-9)) {
+                                     S tol = S(16) * Eigen::NumTraits<S>::epsilon()) {
   int it = 0;
   for (; it < max_iter; ++it) {
     const Eigen::Matrix<S, 3, 3> R = q.toRotationMatrix();

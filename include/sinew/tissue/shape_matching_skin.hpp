@@ -1,0 +1,248 @@
+// ShapeMatchingSkin: fat and skin as a lattice of hexahedral volume elements that keep their
+// rest shapes by shape matching, with a stiffness per element (a Tissue model).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sinew/core/error.hpp"
+#include "sinew/core/view.hpp"
+#include "sinew/kernels/shape_matching.hpp"
+#include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/concept.hpp"
+
+namespace sinew {
+
+/// The lattice of a skin: rest points, hexahedral elements and their constants.
+template <class S>
+struct SkinSpec {
+  std::string name = "skin";
+  std::vector<Eigen::Matrix<S, 3, 1>> points;  ///< rest positions [m]
+  std::vector<std::array<index, 8>> elements;  ///< 8 point indices per element
+  std::vector<S> stiffness;                    ///< k_e per element [N/m] (the paper's k)
+  std::vector<S> damping;                      ///< d_e per element [N s/m]
+  std::vector<S> mass;                         ///< per point [kg]
+  /// Optional: points fixed to bones (bone, point index); their local point is taken at the
+  /// rest pose. The inner boundary of the fat is attached this way.
+  std::vector<std::pair<index, index>> attached;
+  int iterations = 3;  ///< rotation-fit iterations per evaluation (warm-started)
+};
+
+/// Shape-matching skin (the paper's Eq. 2-3; Mueller et al. 2005; per-element stiffness).
+template <class S>
+class ShapeMatchingSkin {
+ public:
+  using scalar = S;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  static constexpr int nv = kernels::element_vertices;
+
+  /// Validates the lattice; throws InvalidInput naming the bad element or point.
+  explicit ShapeMatchingSkin(SkinSpec<S> spec) : spec_(std::move(spec)) {
+    const std::string who = "skin '" + spec_.name + "': ";
+    const index np = static_cast<index>(spec_.points.size()), ne = static_cast<index>(spec_.elements.size());
+    detail::require(np > 0 && ne > 0, who + "needs points and elements");
+    detail::require(static_cast<index>(spec_.stiffness.size()) == ne && static_cast<index>(spec_.damping.size()) == ne,
+                    who + "needs one stiffness and one damping per element");
+    detail::require(static_cast<index>(spec_.mass.size()) == np, who + "needs one mass per point");
+    detail::require(spec_.iterations >= 1, who + "iterations must be >= 1");
+    for (index i = 0; i < np; ++i)
+      detail::require(std::isfinite(double(spec_.mass[i])) && spec_.mass[i] > 0,
+                      who + "point " + std::to_string(i) + ": mass must be > 0");
+    for (index e = 0; e < ne; ++e) {
+      const auto ue = static_cast<std::size_t>(e);
+      detail::require(std::isfinite(double(spec_.stiffness[ue])) && spec_.stiffness[ue] > 0,
+                      who + "element " + std::to_string(e) + ": stiffness must be > 0");
+      detail::require(std::isfinite(double(spec_.damping[ue])) && spec_.damping[ue] >= 0,
+                      who + "element " + std::to_string(e) + ": damping must be >= 0");
+      for (index p : spec_.elements[ue])
+        detail::require(p >= 0 && p < np, who + "element " + std::to_string(e) + " names point " + std::to_string(p) +
+                                              ", but there are " + std::to_string(np));
+    }
+    // rest offsets from each element's rest centroid; a flat element has no rotation to fit
+    const auto ns = static_cast<std::size_t>(nv * ne);
+    rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns);
+    for (index e = 0; e < ne; ++e) {
+      const auto& el = spec_.elements[static_cast<std::size_t>(e)];
+      vec3 c = vec3::Zero();
+      for (index p : el) c += spec_.points[static_cast<std::size_t>(p)];
+      c /= S(nv);
+      Eigen::Matrix<S, 3, 3> Aqq = Eigen::Matrix<S, 3, 3>::Zero();
+      for (int l = 0; l < nv; ++l) {
+        const auto k = static_cast<std::size_t>(nv * e + l);
+        const vec3 r = spec_.points[static_cast<std::size_t>(el[l])] - c;
+        rx_[k] = r(0), ry_[k] = r(1), rz_[k] = r(2);
+        verts_[k] = el[l];
+        Aqq += r * r.transpose();
+      }
+      detail::require(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
+                      who + "element " + std::to_string(e) + " is flat or collapsed at rest");
+    }
+    // the per-point list of (element, vertex) slots, in element order (a CSR gather list)
+    start_.assign(static_cast<std::size_t>(np + 1), 0);
+    for (index s : verts_) ++start_[static_cast<std::size_t>(s + 1)];
+    for (index i = 0; i < np; ++i) start_[i + 1] += start_[i];
+    slot_.resize(ns);
+    std::vector<index> fill(start_.begin(), start_.end() - 1);
+    for (index s = 0; s < static_cast<index>(ns); ++s) slot_[static_cast<std::size_t>(fill[verts_[s]]++)] = s;
+    // element state: rotations (identity), centroids, mean velocities
+    const auto ue = static_cast<std::size_t>(ne);
+    qw_.assign(ue, S(1)), qx_.assign(ue, S(0)), qy_.assign(ue, S(0)), qz_.assign(ue, S(0));
+    cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0), mvx_.assign(ue, 0), mvy_.assign(ue, 0), mvz_.assign(ue, 0);
+    inv_mass_.resize(static_cast<std::size_t>(np));
+    for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
+  }
+
+  index point_count() const { return static_cast<index>(spec_.points.size()); }
+  index element_count() const { return static_cast<index>(spec_.elements.size()); }
+  const SkinSpec<S>& spec() const { return spec_; }
+
+  /// Checks the attachments against the skeleton.
+  void bind(const Skeleton<S>& sk) {
+    for (const auto& [bone, p] : spec_.attached) {
+      detail::require(bone >= 0 && bone < sk.bone_count(), "skin '" + spec_.name + "': point " + std::to_string(p) +
+                                                               " attached to bone " + std::to_string(bone) +
+                                                               ", but the skeleton has bones 0.." +
+                                                               std::to_string(sk.bone_count() - 1));
+      detail::require(p >= 0 && p < point_count(),
+                      "skin '" + spec_.name + "': attached point " + std::to_string(p) + " does not exist");
+    }
+  }
+
+  /// Rest positions, zero velocities; attached points take their bone-local position here.
+  void initial_state(const Pose<S>* poses, Points<S> x, Points<S> v) {
+    for (index i = 0; i < point_count(); ++i) {
+      x.set(i, spec_.points[static_cast<std::size_t>(i)]);
+      v.set(i, vec3::Zero());
+    }
+    local_.clear();
+    for (const auto& [bone, p] : spec_.attached) {
+      local_.push_back(poses[bone].R.transpose() * (spec_.points[static_cast<std::size_t>(p)] - poses[bone].origin));
+      inv_mass_[static_cast<std::size_t>(p)] = S(0);
+    }
+  }
+
+  /// Fits every element, then gathers each point's goal force.
+  template <class Exec>
+  void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    for_each(exec, element_count(), fit_kernel(x, v));
+    for_each(exec, point_count(), goal_kernel(x, v, a, g));
+  }
+
+  kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
+    return {x.x,        x.y,        x.z,        v.x,         v.y,         v.z,         verts_.data(),
+            rx_.data(), ry_.data(), rz_.data(), qw_.data(),  qx_.data(),  qy_.data(),  qz_.data(),
+            cx_.data(), cy_.data(), cz_.data(), mvx_.data(), mvy_.data(), mvz_.data(), spec_.iterations};
+  }
+  kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    return {x.x,
+            x.y,
+            x.z,
+            v.x,
+            v.y,
+            v.z,
+            start_.data(),
+            slot_.data(),
+            rx_.data(),
+            ry_.data(),
+            rz_.data(),
+            qw_.data(),
+            qx_.data(),
+            qy_.data(),
+            qz_.data(),
+            cx_.data(),
+            cy_.data(),
+            cz_.data(),
+            mvx_.data(),
+            mvy_.data(),
+            mvz_.data(),
+            spec_.stiffness.data(),
+            spec_.damping.data(),
+            inv_mass_.data(),
+            a.x,
+            a.y,
+            a.z,
+            g(0),
+            g(1),
+            g(2)};
+  }
+
+  /// Moves the attached points with their bones.
+  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    for (std::size_t j = 0; j < spec_.attached.size(); ++j) {
+      const auto& [bone, p] = spec_.attached[j];
+      const vec3 w = poses[bone].point(local_[j]);
+      x.set(p, w);
+      v.set(p, poses[bone].point_velocity(w));
+    }
+  }
+
+  /// The skin does not push on the skeleton (its attachments are kinematic).
+  template <class Sink>
+  void attachment_forces(Points<const S>, Points<const S>, Sink&&) const {}
+
+  /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$,
+  /// with the elements fitted to x.
+  template <class Exec>
+  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
+    for_each(exec, element_count(), fit_kernel(x, v));
+    const S* m = spec_.mass.data();
+    const S* inv = inv_mass_.data();
+    const kernels::PointGoalAccel<S> gk = goal_kernel(x, v, Points<S>{}, g);
+    return reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
+      TissueEnergy<S> e;
+      const vec3 xi = x.get(i);
+      if (inv[i] > 0) {
+        e.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
+        e.gravity = -m[i] * g.dot(xi);
+      }
+      const index b = gk.start[i], n = gk.start[i + 1] - b;
+      for (index j = b; j < b + n; ++j) {
+        const index s = gk.slot[j], el = s / nv;
+        const Eigen::Quaternion<S> q(gk.qw[el], gk.qx[el], gk.qy[el], gk.qz[el]);
+        const vec3 goal = vec3(gk.cx[el], gk.cy[el], gk.cz[el]) + q * vec3(gk.rx[s], gk.ry[s], gk.rz[s]);
+        e.elastic += S(0.5) * gk.k[el] * (goal - xi).squaredNorm() / S(n);
+      }
+      return e;
+    });
+  }
+
+  /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
+  S energy_scale() const {
+    S e = 0;
+    for (index el = 0; el < element_count(); ++el) {
+      S r2 = 0;
+      for (int l = 0; l < nv; ++l) {
+        const auto k = static_cast<std::size_t>(nv * el + l);
+        r2 += rx_[k] * rx_[k] + ry_[k] * ry_[k] + rz_[k] * rz_[k];
+      }
+      e += spec_.stiffness[static_cast<std::size_t>(el)] * r2;
+    }
+    return e;
+  }
+
+  std::string describe_point(index i) const {
+    return "ShapeMatchingSkin '" + spec_.name + "', point " + std::to_string(i);
+  }
+
+  /// Rotation of element e from the last evaluation.
+  Eigen::Quaternion<S> rotation(index e) const { return {qw_[e], qx_[e], qy_[e], qz_[e]}; }
+
+ private:
+  SkinSpec<S> spec_;
+  // per element slot (8 per element): point index and rest offset
+  std::vector<index> verts_;
+  std::vector<S> rx_, ry_, rz_;
+  // per point: its slots [start_[i], start_[i + 1]) in slot_
+  std::vector<index> start_, slot_;
+  // per element state of the last fit (written by the const accelerations: the warm start)
+  mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_, mvx_, mvy_, mvz_;
+  std::vector<S> inv_mass_;
+  std::vector<vec3> local_;
+};
+
+}  // namespace sinew

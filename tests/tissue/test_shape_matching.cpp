@@ -1,0 +1,140 @@
+// ShapeMatchingSkin: a lattice at rest stays at rest, a rigid motion gives no force, a
+// stretched lattice returns to its rest shape, and 1 and 2 threads give the same bits.
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <catch2/catch.hpp>
+#include <sinew/sinew.hpp>
+#include <sinew/tissue/shape_matching_skin.hpp>
+
+namespace {
+
+/// A box lattice of nx * ny * nz points at spacing h, one hexahedron per cell.
+template <class S>
+sinew::SkinSpec<S> box(int nx, int ny, int nz, S h, S k, S d) {
+  sinew::SkinSpec<S> s;
+  auto id = [&](int i, int j, int l) { return sinew::index(i + nx * (j + ny * l)); };
+  for (int l = 0; l < nz; ++l)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) s.points.push_back({S(i) * h, S(j) * h, S(l) * h});
+  for (int l = 0; l + 1 < nz; ++l)
+    for (int j = 0; j + 1 < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i)
+        s.elements.push_back({id(i, j, l), id(i + 1, j, l), id(i + 1, j + 1, l), id(i, j + 1, l), id(i, j, l + 1),
+                              id(i + 1, j, l + 1), id(i + 1, j + 1, l + 1), id(i, j + 1, l + 1)});
+  s.stiffness.assign(s.elements.size(), k);
+  s.damping.assign(s.elements.size(), d);
+  s.mass.assign(s.points.size(), S(0.01));
+  return s;
+}
+
+/// Largest force magnitude (m * |a|) over the points for positions x, no gravity.
+template <class S>
+S largest_force(const sinew::ShapeMatchingSkin<S>& skin, std::vector<S>& q, std::vector<S>& v) {
+  const sinew::index n = skin.point_count();
+  std::vector<S> a(3 * n);
+  // two evaluations: the first warm-starts every element's rotation from the identity
+  for (int k = 0; k < 30; ++k)
+    skin.accelerations(sinew::Serial{}, S(0), sinew::points_in_blocks<const S>(q.data(), n),
+                       sinew::points_in_blocks<const S>(v.data(), n), sinew::points_in_blocks(a.data(), n),
+                       Eigen::Matrix<S, 3, 1>::Zero());
+  S worst = 0;
+  for (sinew::index i = 0; i < n; ++i)
+    worst = std::max(worst, S(0.01) * sinew::points_in_blocks<const S>(a.data(), n).get(i).norm());
+  return worst;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: a lattice at rest feels no force", "[tissue][skin]", float, double) {
+  using S = TestType;
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1));
+  const sinew::index n = skin.point_count();
+  std::vector<S> q(3 * n), v(3 * n, 0);
+  const sinew::Pose<S> root{};
+  skin.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+  // k |g - x| with |g - x| at rounding level: k * 1e-2 m * eps
+  CHECK(largest_force(skin, q, v) <= S(100) * S(0.01) * std::numeric_limits<S>::epsilon() * 100);
+}
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: a rigid rotation and translation give no force", "[tissue][skin]", float,
+                   double) {
+  using S = TestType;
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1));
+  const sinew::index n = skin.point_count();
+  std::vector<S> q(3 * n), v(3 * n, 0);
+  const Eigen::Matrix<S, 3, 3> R =
+      Eigen::AngleAxis<S>(S(2.1), Eigen::Matrix<S, 3, 1>(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix<S, 3, 1> t(S(0.3), S(-0.2), S(0.5));
+  auto x = sinew::points_in_blocks(q.data(), n);
+  for (sinew::index i = 0; i < n; ++i) x.set(i, Eigen::Matrix<S, 3, 1>(R * skin.spec().points[i] + t));
+  // the rotation fit converges linearly from the identity; 30 warm-started evaluations take
+  // the residual rotation below rounding, leaving k * |x| * eps
+  CHECK(largest_force(skin, q, v) <= S(100) * S(0.6) * std::numeric_limits<S>::epsilon() * 100);
+}
+
+TEST_CASE("ShapeMatchingSkin: a stretched lattice returns to its rest shape", "[tissue][skin]") {
+  using S = double;
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, 0.01, 50, 0.2));
+  const sinew::index n = skin.point_count();
+  sinew::SceneOptions<S> o;
+  o.dt = 2e-4;
+  o.gravity.setZero();
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>> scene(
+      sinew::Skeleton<S>{}, o, skin);
+  // stretch by 30 % along x, then let it go
+  auto s = scene.state();
+  for (sinew::index i = 0; i < n; ++i) s.q[i] *= 1.3;
+  scene.advance(5.0);
+  // every pairwise distance comes back to its rest value (rest shape up to a rigid motion)
+  const auto x = scene.positions<0>();
+  S worst = 0;
+  for (sinew::index i = 0; i < n; ++i)
+    for (sinew::index j = i + 1; j < n; ++j) {
+      const S rest = (skin.spec().points[i] - skin.spec().points[j]).norm();
+      worst = std::max(worst, std::abs((x.get(i) - x.get(j)).norm() - rest));
+    }
+  // back to its rest shape to 1e-4 of the lattice's 3 cm size, from a 9 mm stretch; the
+  // dampers (d/m = 20/s on relative velocities) take the slowest mode there well within 5 s
+  CHECK(worst < 3e-6);
+}
+
+TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tissue][skin]") {
+  using S = double;
+  auto run = [](int threads) {
+    sinew::ShapeMatchingSkin<S> skin(box<S>(12, 10, 8, 0.01, 50, 0.05));
+    sinew::SceneOptions<S> o;
+    o.dt = 2e-4;
+    sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
+        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads});
+    auto s = scene.state();
+    for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= 1.0 + 0.1 * std::sin(double(i));
+    for (int k = 0; k < 100; ++k) scene.step();
+    return std::vector<S>(s.q, s.q + scene.dof_count());
+  };
+  const auto one = run(1), two = run(2);
+  CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(S)) == 0);
+}
+
+TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that names them", "[tissue][skin][input]") {
+  using S = double;
+  auto spec = box<S>(3, 3, 3, 0.01, 50, 0.05);
+  SECTION("a point out of range") {
+    spec.elements[2][5] = 999;
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 2 names point 999"));
+  }
+  SECTION("stiffness <= 0") {
+    spec.stiffness[1] = 0;
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 1: stiffness must be > 0"));
+  }
+  SECTION("negative mass") {
+    spec.mass[4] = -1;
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("point 4: mass must be > 0"));
+  }
+  SECTION("a flat element") {
+    for (int l = 4; l < 8; ++l) spec.points[spec.elements[0][l]] = spec.points[spec.elements[0][l - 4]];
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 0 is flat"));
+  }
+}
