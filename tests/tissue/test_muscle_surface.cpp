@@ -7,7 +7,6 @@
 
 #include <catch2/catch.hpp>
 #include <sinew/sinew.hpp>
-#include <sinew/tissue/muscle_surface.hpp>
 
 namespace {
 
@@ -52,7 +51,7 @@ sinew::SurfaceSpec<S> ellipse(sinew::index K, S a, S b) {
 
 TEST_CASE("MuscleSurface: the surface is closed and every triangle faces outward", "[tissue][surface]") {
   Straight m;
-  sinew::MuscleSurface<S> surf(m.muscle, {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
+  sinew::MuscleSurface<S> surf(m.muscle.layout(), {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
   // closed and consistently oriented: each directed edge once, and its reverse once
   std::map<std::pair<sinew::index, sinew::index>, int> edges;
   for (const auto& t : surf.triangles())
@@ -72,7 +71,7 @@ TEST_CASE("MuscleSurface: the rest volume is the polygonal prism's", "[tissue][s
   Straight m;
   const sinew::index K = 16;
   const S a = 0.02, b = 0.012;
-  sinew::MuscleSurface<S> surf(m.muscle, {ellipse(K, a, b)}, m.axis(), &m.root);
+  sinew::MuscleSurface<S> surf(m.muscle.layout(), {ellipse(K, a, b)}, m.axis(), &m.root);
   // a K-gon inscribed in the ellipse has area (K/2) a b sin(2 pi / K); the caps are flat
   const S area = 0.5 * S(K) * a * b * std::sin(2 * M_PI / S(K));
   CHECK(surf.volume(0) == Approx(area * m.L).epsilon(1e-12));
@@ -80,7 +79,7 @@ TEST_CASE("MuscleSurface: the rest volume is the polygonal prism's", "[tissue][s
 
 TEST_CASE("MuscleSurface: volume within 1 % while the axis shortens by 30 % unevenly", "[tissue][surface]") {
   Straight m;
-  sinew::MuscleSurface<S> surf(m.muscle, {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
+  sinew::MuscleSurface<S> surf(m.muscle.layout(), {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
   // segment j keeps f_j of its length, f_j = 0.7 + 0.25 sin(pi (j + 0.5) / n - pi / 2)
   // rescaled so that the whole axis is 0.7 L: the belly shortens more than the ends
   std::vector<S> f(static_cast<std::size_t>(m.n));
@@ -100,7 +99,7 @@ TEST_CASE("MuscleSurface: volume within 1 % while the axis shortens by 30 % unev
 
 TEST_CASE("MuscleSurface: volume within 1 % while the axis bends by 90 degrees and shortens", "[tissue][surface]") {
   Straight m;
-  sinew::MuscleSurface<S> surf(m.muscle, {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
+  sinew::MuscleSurface<S> surf(m.muscle.layout(), {ellipse(12, 0.02, 0.015)}, m.axis(), &m.root);
   for (S shorten : {1.0, 0.7}) {
     // the axis points on a quarter circle in the x-z plane, chords of the rest length
     const S total = m.L * shorten, R = total / (M_PI / 2);
@@ -120,7 +119,7 @@ TEST_CASE("MuscleSurface: the ring frame follows the axis without twist", "[tiss
   Straight m;
   auto spec = ellipse(8, 0.02, 0.01);
   spec.reference = vec3(0, 1, 0);  // normal to the bending plane x-z
-  sinew::MuscleSurface<S> surf(m.muscle, {spec}, m.axis(), &m.root);
+  sinew::MuscleSurface<S> surf(m.muscle.layout(), {spec}, m.axis(), &m.root);
   // bend in the x-z plane: a twist-free frame keeps its first axis along y on every ring
   auto x = m.axis();
   const S R = m.L / (M_PI / 2);
@@ -139,14 +138,14 @@ TEST_CASE("MuscleSurface: the ring frame follows the axis without twist", "[tiss
 
 TEST_CASE("MuscleSurface: bad specs are rejected", "[tissue][surface][input]") {
   Straight m;
-  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle, {}, m.axis(), &m.root)),
+  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle.layout(), {}, m.axis(), &m.root)),
                     Catch::Contains("one SurfaceSpec per muscle"));
-  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle, {ellipse(2, 0.02, 0.01)}, m.axis(), &m.root)),
+  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle.layout(), {ellipse(2, 0.02, 0.01)}, m.axis(), &m.root)),
                     Catch::Contains("at least 3 vertices"));
-  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle, {ellipse(8, -0.02, 0.01)}, m.axis(), &m.root)),
+  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle.layout(), {ellipse(8, -0.02, 0.01)}, m.axis(), &m.root)),
                     Catch::Contains("radii must be > 0"));
   auto along = ellipse(8, 0.02, 0.01);
   along.reference = vec3(0, 0, 1);
-  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle, {along}, m.axis(), &m.root)),
+  CHECK_THROWS_WITH((sinew::MuscleSurface<S>(m.muscle.layout(), {along}, m.axis(), &m.root)),
                     Catch::Contains("parallel to the axis"));
 }

@@ -7,7 +7,6 @@
 #include <Eigen/Geometry>
 #include <catch2/catch.hpp>
 #include <sinew/sinew.hpp>
-#include <sinew/tissue/shape_matching_skin.hpp>
 
 namespace {
 

@@ -61,6 +61,14 @@ template <class T, class... R>
 struct first_scalar<T, R...> : scalar_of<T> {};
 
 template <class T, class = void>
+struct has_after_step : std::false_type {};
+template <class T>
+struct has_after_step<
+    T, std::void_t<decltype(std::declval<T&>().after_step(std::declval<const Pose<typename T::scalar>*>(),
+                                                          std::declval<Points<const typename T::scalar>>()))>>
+    : std::true_type {};
+
+template <class T, class = void>
 struct has_energy_scale : std::false_type {};
 template <class T>
 struct has_energy_scale<T, std::void_t<decltype(std::declval<const T&>().energy_scale())>> : std::true_type {};
@@ -173,6 +181,14 @@ class BasicScene {
   void step() {
     integrator_.step(*this, exec_, time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
+    // derived geometry (muscle surfaces) follows the new state, then the collision rule
+    if constexpr ((detail::has_after_step<Tissues>::value || ...)) {
+      skeleton_.forward(joints_q(), joints_v(), poses_.data());
+      for_each_tissue([&](auto& t, std::size_t i) {
+        if constexpr (detail::has_after_step<std::decay_t<decltype(t)>>::value)
+          t.after_step(poses_.data(), points(static_cast<const S*>(q_.data()), i));
+      });
+    }
     if constexpr (Collision::active) collision_.resolve(*this);
     time_ += options_.dt;
     ++steps_;

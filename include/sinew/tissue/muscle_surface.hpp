@@ -14,7 +14,6 @@
 #include "sinew/core/view.hpp"
 #include "sinew/kernels/surface.hpp"
 #include "sinew/skeleton/skeleton.hpp"
-#include "sinew/tissue/spring_muscle.hpp"
 
 namespace sinew {
 
@@ -31,8 +30,16 @@ struct SurfaceSpec {
   Eigen::Matrix<S, 3, 1> reference = {1, 0, 0};
 };
 
-/// The surfaces of every muscle of a SpringMuscle. Vertices of muscle m: rings 0..segments of
-/// ring_vertices each, then the two cap centres (the axis ends). Triangles face outward.
+/// Where one muscle's axis points lie in a tissue's point arrays.
+struct ChainLayout {
+  std::string name;
+  index first = 0;         ///< first axis point
+  index segments = 1;      ///< the chain has segments + 1 points
+  index origin_bone = -1;  ///< bone of the first point, or -1 if it is free
+};
+
+/// The surfaces of a set of muscle chains (a SpringMuscle's, see SpringMuscle::set_surfaces). Vertices of muscle m:
+/// rings 0..segments of ring_vertices each, then the two cap centres (the axis ends). Triangles face outward.
 template <class S>
 class MuscleSurface {
  public:
@@ -41,16 +48,16 @@ class MuscleSurface {
 
   /// Builds the surfaces on the muscles' rest axes `axis` at the bone poses `poses`. Throws
   /// InvalidInput for a bad spec.
-  MuscleSurface(const SpringMuscle<S>& muscles, std::vector<SurfaceSpec<S>> specs, Points<const S> axis,
+  MuscleSurface(std::vector<ChainLayout> chains, std::vector<SurfaceSpec<S>> specs, Points<const S> axis,
                 const Pose<S>* poses)
-      : muscles_(&muscles), specs_(std::move(specs)) {
-    detail::require(static_cast<index>(specs_.size()) == muscles.muscle_count(),
+      : chains_(std::move(chains)), specs_(std::move(specs)) {
+    detail::require(static_cast<index>(specs_.size()) == muscle_count(),
                     "MuscleSurface: one SurfaceSpec per muscle needed, got " + std::to_string(specs_.size()));
     index v = 0;
-    for (index m = 0; m < muscles.muscle_count(); ++m) {
+    for (index m = 0; m < muscle_count(); ++m) {
       SurfaceSpec<S>& sp = specs_[static_cast<std::size_t>(m)];
-      const std::string who = "muscle '" + muscles.muscle(m).name + "' surface: ";
-      const index rings = muscles.muscle(m).segments + 1, K = sp.ring_vertices;
+      const std::string who = "muscle '" + chain(m).name + "' surface: ";
+      const index rings = chain(m).segments + 1, K = sp.ring_vertices;
       detail::require(K >= 3, who + "needs at least 3 vertices per ring");
       if (sp.sections.empty()) {
         detail::require(sp.radius_a > 0 && sp.radius_b > 0, who + "radii must be > 0");
@@ -73,8 +80,8 @@ class MuscleSurface {
     z_ = x_;
     build_triangles();
     // rest lengths per ring, the reference normal of ring 0 in its bone's frame
-    for (index m = 0; m < muscles.muscle_count(); ++m) {
-      const index f = muscles.first_point(m), n = muscles.muscle(m).segments;
+    for (index m = 0; m < muscle_count(); ++m) {
+      const index f = chain(m).first, n = chain(m).segments;
       std::vector<S> seg(static_cast<std::size_t>(n));
       for (index j = 0; j < n; ++j) seg[static_cast<std::size_t>(j)] = (axis.get(f + j + 1) - axis.get(f + j)).norm();
       ring_rest_.push_back(ring_lengths(seg));
@@ -82,24 +89,24 @@ class MuscleSurface {
       vec3 n0 = specs_[static_cast<std::size_t>(m)].reference;
       n0 -= t0 * t0.dot(n0);
       detail::require(n0.norm() > S(1e-6),
-                      "muscle '" + muscles.muscle(m).name + "' surface: reference direction is parallel to the axis");
+                      "muscle '" + chain(m).name + "' surface: reference direction is parallel to the axis");
       n0.normalize();
-      const index bone = muscles.muscle(m).origin.bone;
+      const index bone = chain(m).origin_bone;
       n0_local_.push_back(bone >= 0 ? vec3(poses[bone].R.transpose() * n0) : n0);
       n0_free_.push_back(n0);
       t0_free_.push_back(t0);
     }
     update(axis, poses);
-    for (index m = 0; m < muscles.muscle_count(); ++m) rest_volume_.push_back(volume(m));
+    for (index m = 0; m < muscle_count(); ++m) rest_volume_.push_back(volume(m));
   }
 
   /// Places every vertex for the axis points `axis` and bone poses `poses`.
   void update(Points<const S> axis, const Pose<S>* poses) {
     const Points<S> out{x_.data(), y_.data(), z_.data(), index(x_.size())};
-    for (index m = 0; m < muscles_->muscle_count(); ++m) {
+    for (index m = 0; m < muscle_count(); ++m) {
       const auto um = static_cast<std::size_t>(m);
       const SurfaceSpec<S>& sp = specs_[um];
-      const index f = muscles_->first_point(m), n = muscles_->muscle(m).segments, K = sp.ring_vertices;
+      const index f = chain(m).first, n = chain(m).segments, K = sp.ring_vertices;
       const index v0 = first_vertex_[um];
       // segment lengths and the length each ring covers
       std::vector<S> seg(static_cast<std::size_t>(n));
@@ -107,7 +114,7 @@ class MuscleSurface {
       const std::vector<S> ring = ring_lengths(seg);
       // the frame of ring 0: its origin bone's rotation, or transported in time for a free end
       vec3 t = tangent(axis, f, n, 0);
-      const index bone = muscles_->muscle(m).origin.bone;
+      const index bone = chain(m).origin_bone;
       vec3 nrm = bone >= 0 ? vec3(poses[bone].R * n0_local_[um]) : kernels::transport(n0_free_[um], t0_free_[um], t);
       nrm -= t * t.dot(nrm);
       nrm.normalize();
@@ -133,7 +140,8 @@ class MuscleSurface {
     }
   }
 
-  index muscle_count() const { return muscles_->muscle_count(); }
+  index muscle_count() const { return static_cast<index>(chains_.size()); }
+  const ChainLayout& chain(index m) const { return chains_[static_cast<std::size_t>(m)]; }
   index vertex_count() const { return static_cast<index>(x_.size()); }
   /// Vertices of all surfaces.
   Points<const S> vertices() const { return {x_.data(), y_.data(), z_.data(), vertex_count()}; }
@@ -177,9 +185,9 @@ class MuscleSurface {
   }
 
   void build_triangles() {
-    for (index m = 0; m < muscles_->muscle_count(); ++m) {
+    for (index m = 0; m < muscle_count(); ++m) {
       first_triangle_.push_back(static_cast<index>(triangles_.size()));
-      const index n = muscles_->muscle(m).segments, K = specs_[static_cast<std::size_t>(m)].ring_vertices;
+      const index n = chain(m).segments, K = specs_[static_cast<std::size_t>(m)].ring_vertices;
       const index v0 = first_vertex_[static_cast<std::size_t>(m)];
       auto at = [&](index i, index k) { return v0 + i * K + (k % K); };
       // the sides: two triangles per quad, then the caps as fans around the axis ends
@@ -197,7 +205,7 @@ class MuscleSurface {
     first_triangle_.push_back(static_cast<index>(triangles_.size()));
   }
 
-  const SpringMuscle<S>* muscles_;
+  std::vector<ChainLayout> chains_;
   std::vector<SurfaceSpec<S>> specs_;
   std::vector<index> first_vertex_, first_triangle_;
   std::vector<S> x_, y_, z_;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "sinew/kernels/spring.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/concept.hpp"
+#include "sinew/tissue/muscle_surface.hpp"
 
 namespace sinew {
 
@@ -106,6 +108,29 @@ class SpringMuscle {
     throw InvalidInput("sinew: no muscle named '" + name + "'");
   }
 
+  /// Where each muscle's points lie, for surfaces and collision rules.
+  std::vector<ChainLayout> layout() const {
+    std::vector<ChainLayout> out;
+    for (index m = 0; m < muscle_count(); ++m)
+      out.push_back({muscle(m).name, first_point(m), muscle(m).segments, muscle(m).origin.bone});
+    return out;
+  }
+
+  /// Gives every muscle a surface (one spec per muscle), built at initial_state and updated
+  /// after each step from the axis.
+  void set_surfaces(std::vector<SurfaceSpec<S>> specs) {
+    detail::require(static_cast<index>(specs.size()) == muscle_count(),
+                    "SpringMuscle::set_surfaces: one SurfaceSpec per muscle needed");
+    surface_specs_ = std::move(specs);
+  }
+  /// The muscles' surfaces, if set_surfaces was called (else nullptr).
+  const MuscleSurface<S>* surface() const { return surface_ ? &*surface_ : nullptr; }
+
+  /// After a step: the surfaces follow the axis.
+  void after_step(const Pose<S>* poses, Points<const S> x) {
+    if (surface_) surface_->update(x, poses);
+  }
+
   /// Sets the activation of muscle m; a must lie in [0, 1].
   void set_activation(index m, S a) {
     detail::require(m >= 0 && m < muscle_count(), "set_activation: no muscle " + std::to_string(m));
@@ -169,6 +194,7 @@ class SpringMuscle {
       }
       update_springs(m);
     }
+    if (!surface_specs_.empty()) surface_.emplace(layout(), surface_specs_, x, poses);
   }
 
   /// Accelerations of every point: the spring-chain gather plus gravity.
@@ -316,6 +342,8 @@ class SpringMuscle {
   std::vector<S> activation_;
   // attached ends on moving bones: (muscle, whether it is the origin)
   std::vector<std::pair<index, bool>> torque_ends_;
+  std::vector<SurfaceSpec<S>> surface_specs_;
+  std::optional<MuscleSurface<S>> surface_;
 };
 
 }  // namespace sinew
