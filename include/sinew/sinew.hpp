@@ -1,6 +1,7 @@
 // The one header a user includes: every policy, tissue model and the scene.
 #pragma once
 
+#include "sinew/collide/closest_point.hpp"
 #include "sinew/collide/none.hpp"
 #include "sinew/core/config.hpp"
 #include "sinew/core/error.hpp"

@@ -131,6 +131,7 @@ class BasicScene {
     scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * n_), S(0));
     for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(scratch_.data() + k * n_);
     poses_.resize(static_cast<std::size_t>(skeleton_.bone_count()));
+    current_poses_.resize(poses_.size());
     tau_.assign(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
     // initial pose, then the tissues on it
     skeleton_.initial_state(q_.data() + joint_offset_, v_.data() + joint_offset_);
@@ -140,6 +141,7 @@ class BasicScene {
       t.initial_state(poses_.data(), points(q_.data(), i), points(v_.data(), i));
     });
     constrain(state());
+    current_poses_ = poses_;
     energy0_ = energy();
     power_ = active_power();
     energy_scale_ = compute_energy_scale();
@@ -182,14 +184,23 @@ class BasicScene {
     integrator_.step(*this, exec_, time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
     // derived geometry (muscle surfaces) follows the new state, then the collision rule
-    if constexpr ((detail::has_after_step<Tissues>::value || ...)) {
-      skeleton_.forward(joints_q(), joints_v(), poses_.data());
+    if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) {
+      skeleton_.forward(joints_q(), joints_v(), current_poses_.data());
       for_each_tissue([&](auto& t, std::size_t i) {
         if constexpr (detail::has_after_step<std::decay_t<decltype(t)>>::value)
-          t.after_step(poses_.data(), points(static_cast<const S*>(q_.data()), i));
+          t.after_step(current_poses_.data(), points(static_cast<const S*>(q_.data()), i));
       });
     }
-    if constexpr (Collision::active) collision_.resolve(*this);
+    if constexpr (Collision::active) {
+      // the rule moves points: what it changes in the energy is work done on the scene
+      if (options_.check_interval > 0) {
+        const S before = energy().total();
+        collision_.resolve(*this);
+        constraint_work_ += energy().total() - before;
+      } else {
+        collision_.resolve(*this);
+      }
+    }
     time_ += options_.dt;
     ++steps_;
     if (options_.check_interval > 0 && steps_ % options_.check_interval == 0) check();
@@ -206,6 +217,22 @@ class BasicScene {
   const SceneOptions<S>& options() const { return options_; }
 
   // --- access ---
+
+  /// Calls f(tissue, positions, velocities) for every tissue, with mutable views of its state
+  /// (for collision rules, which move points after the step).
+  template <class F>
+  void visit_tissues(F&& f) {
+    for_each_tissue([&](auto& t, std::size_t i) { f(t, points(q_.data(), i), points(v_.data(), i)); });
+  }
+  /// The same, read-only.
+  template <class F>
+  void visit_tissues(F&& f) const {
+    for_each_tissue([&](const auto& t, std::size_t i) {
+      f(t, points(static_cast<const S*>(q_.data()), i), points(static_cast<const S*>(v_.data()), i));
+    });
+  }
+  /// Bone poses as of the end of the last step (or construction).
+  const std::vector<Pose<S>>& current_poses() const { return current_poses_; }
 
   const Skeleton<S>& skeleton() const { return skeleton_; }
   template <std::size_t I>
@@ -265,6 +292,19 @@ class BasicScene {
     e.active_work = active_work_;
     return e;
   }
+  /// Takes the current state as the start of the energy bound. Call it after changing the
+  /// state by hand (state(), visit_tissues), which the bound cannot tell from a blow-up.
+  void reset_energy_reference() {
+    energy0_ = energy();
+    energy0_.active_work = 0;
+    active_work_ = 0;
+    constraint_work_ = 0;
+    power_ = active_power();
+    energy_scale_ = compute_energy_scale();
+  }
+  /// Energy the collision rule has added since the start (positive when it stretched tissue) [J].
+  S constraint_work() const { return constraint_work_; }
+
   /// The energy scale that the blow-up bound is a fraction of [J].
   S energy_scale() const { return energy_scale_; }
 
@@ -327,7 +367,7 @@ class BasicScene {
     const S p = active_power();
     active_work_ += S(0.5) * (power_ + p) * options_.dt * S(options_.check_interval);
     power_ = p;
-    const S excess = (e.total() - energy0_.total()) - active_work_;
+    const S excess = (e.total() - energy0_.total()) - active_work_ - constraint_work_;
     if (excess > options_.energy_tolerance * energy_scale_) {
       const auto [where, element] = fastest_point();
       throw Unstable(steps_, where, element,
@@ -395,12 +435,12 @@ class BasicScene {
   std::vector<S*> scratch_ptr_;
   std::array<index, sizeof...(Tissues) + 1> offset_{};
   index joint_offset_ = 0, n_ = 0;
-  std::vector<Pose<S>> poses_;
+  std::vector<Pose<S>> poses_, current_poses_;
   std::vector<S> tau_;
   S time_ = 0;
   index steps_ = 0;
   SceneEnergy<S> energy0_;
-  S power_ = 0, active_work_ = 0, energy_scale_ = 1;
+  S power_ = 0, active_work_ = 0, constraint_work_ = 0, energy_scale_ = 1;
 };
 
 /// A scene whose scalar is that of its first tissue (double if it has none):

@@ -23,6 +23,11 @@ struct BoneSpec {
   S mass = 0;                                                       ///< [kg]; 0 for a massless (kinematic) bone
   Eigen::Matrix<S, 3, 1> com = {0, 0, 0};                           ///< centre of mass in the bone frame [m]
   Eigen::Matrix<S, 3, 3> inertia = Eigen::Matrix<S, 3, 3>::Zero();  ///< about the com, bone frame [kg m^2]
+  /// The bone's shape for collision rules: a capsule around the segment [capsule_a, capsule_b]
+  /// (bone frame) of radius capsule_radius [m]; radius 0 means none.
+  Eigen::Matrix<S, 3, 1> capsule_a = {0, 0, 0};
+  Eigen::Matrix<S, 3, 1> capsule_b = {0, 0, 0};
+  S capsule_radius = 0;
 };
 
 /// A revolute joint from a parent bone to the child bone it carries.

@@ -40,6 +40,8 @@ class ShapeMatchingSkin {
   using scalar = S;
   using vec3 = Eigen::Matrix<S, 3, 1>;
   static constexpr int nv = kernels::element_vertices;
+  /// Its free points are kept out of muscles and bones by the collision rules.
+  static constexpr bool collides_with_muscles = true;
 
   /// Validates the lattice; throws InvalidInput naming the bad element or point.
   explicit ShapeMatchingSkin(SkinSpec<S> spec) : spec_(std::move(spec)) {
@@ -228,6 +230,9 @@ class ShapeMatchingSkin {
   std::string describe_point(index i) const {
     return "ShapeMatchingSkin '" + spec_.name + "', point " + std::to_string(i);
   }
+
+  /// Per point: 1/m, and 0 for attached points.
+  const std::vector<S>& inverse_mass() const { return inv_mass_; }
 
   /// Rotation of element e from the last evaluation.
   Eigen::Quaternion<S> rotation(index e) const { return {qw_[e], qx_[e], qy_[e], qz_[e]}; }

@@ -2,6 +2,7 @@
 // in series, with a contraction force set by an activation in [0, 1].
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -123,6 +124,18 @@ class SpringMuscle {
                     "SpringMuscle::set_surfaces: one SurfaceSpec per muscle needed");
     surface_specs_ = std::move(specs);
   }
+  /// Largest distance of muscle m's rest cross-section from its axis [m] (0 without surfaces):
+  /// the clearance its axis keeps from bones.
+  S rest_radius(index m) const {
+    if (surface_specs_.empty()) return S(0);
+    const SurfaceSpec<S>& sp = surface_specs_[static_cast<std::size_t>(m)];
+    if (sp.sections.empty()) return std::max(sp.radius_a, sp.radius_b);
+    S r = 0;
+    for (const auto& sec : sp.sections)
+      for (const auto& p : sec) r = std::max(r, p.norm());
+    return r;
+  }
+
   /// The muscles' surfaces, if set_surfaces was called (else nullptr).
   const MuscleSurface<S>* surface() const { return surface_ ? &*surface_ : nullptr; }
 

@@ -1,0 +1,97 @@
+// Point queries against triangles, closed triangle meshes and capsules: closest points, the
+// winding-number inside test, and hexahedron volume and corner Jacobians.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "sinew/core/config.hpp"
+#include "sinew/core/math.hpp"
+
+namespace sinew::geometry {
+
+template <class S>
+using vec3 = Eigen::Matrix<S, 3, 1>;
+
+/// Closest point to p on triangle (a, b, c), by the Voronoi regions of its vertices, edges and
+/// face. Source: C. Ericson, Real-Time Collision Detection (2005), Sec. 5.1.5.
+template <class S>
+SINEW_HD inline vec3<S> closest_on_triangle(const vec3<S>& p, const vec3<S>& a, const vec3<S>& b, const vec3<S>& c) {
+  const vec3<S> ab = b - a, ac = c - a, ap = p - a;
+  const S d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const vec3<S> bp = p - b;
+  const S d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const S vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+  const vec3<S> cp = p - c;
+  const S d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const S vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+  const S va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const S denom = S(1) / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+/// Signed solid angle of triangle (a, b, c) seen from p, divided by 4 pi. Summed over a closed
+/// outward mesh it is the winding number: 1 inside, 0 outside.
+/// Source: A. Van Oosterom & J. Strackee, IEEE TBME 30 (1983) 125 (the solid angle formula);
+/// A. Jacobson et al., "Robust inside-outside segmentation using generalized winding numbers",
+/// ACM TOG 32 (2013).
+template <class S>
+SINEW_HD inline S solid_angle_fraction(const vec3<S>& p, const vec3<S>& a, const vec3<S>& b, const vec3<S>& c) {
+  const vec3<S> x = a - p, y = b - p, z = c - p;
+  const S lx = detail::sqrt_hd(x.squaredNorm()), ly = detail::sqrt_hd(y.squaredNorm()),
+          lz = detail::sqrt_hd(z.squaredNorm());
+  const S num = x.dot(y.cross(z));
+  const S den = lx * ly * lz + x.dot(y) * lz + y.dot(z) * lx + z.dot(x) * ly;
+  using std::atan2;
+  return atan2(num, den) / S(2 * M_PI);
+}
+
+/// Closest point to p on the segment [a, b].
+template <class S>
+SINEW_HD inline vec3<S> closest_on_segment(const vec3<S>& p, const vec3<S>& a, const vec3<S>& b) {
+  const vec3<S> ab = b - a;
+  const S l2 = ab.squaredNorm();
+  S t = l2 > 0 ? (p - a).dot(ab) / l2 : S(0);
+  t = t < 0 ? S(0) : (t > 1 ? S(1) : t);
+  return a + ab * t;
+}
+
+/// Corner Jacobian determinants of a hexahedron with corners 0-3 on the bottom face and 4-7
+/// above them (the lattice's order): each corner's three edges, det[e1 e2 e3]. All positive
+/// for a valid element; one <= 0 means the element is inverted or collapsed at that corner.
+/// Source: P. M. Knupp, "Achieving finite element mesh quality via optimization of the
+/// Jacobian matrix norm", IJNME 48 (2000) (the corner Jacobians of a hexahedron).
+template <class S>
+SINEW_HD inline S min_corner_jacobian(const vec3<S>* x) {
+  // neighbours of each corner along the element's local i, j and k directions
+  const int nb[8][3] = {{1, 3, 4}, {2, 0, 5}, {3, 1, 6}, {0, 2, 7}, {7, 5, 0}, {4, 6, 1}, {5, 7, 2}, {6, 4, 3}};
+  S worst = S(1e30);
+  for (int c = 0; c < 8; ++c) {
+    const S d = (x[nb[c][0]] - x[c]).cross(x[nb[c][1]] - x[c]).dot(x[nb[c][2]] - x[c]);
+    worst = d < worst ? d : worst;
+  }
+  return worst;
+}
+
+/// Volume of a hexahedron (corners as in min_corner_jacobian) from the divergence theorem over
+/// its six faces, each split into two triangles through a diagonal.
+template <class S>
+SINEW_HD inline S hex_volume(const vec3<S>* x) {
+  // outward faces (counter-clockwise seen from outside)
+  const int f[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  S v = 0;
+  for (int k = 0; k < 6; ++k) {
+    const vec3<S>&a = x[f[k][0]], &b = x[f[k][1]], &c = x[f[k][2]], &d = x[f[k][3]];
+    v += a.dot(b.cross(c)) + a.dot(c.cross(d));
+  }
+  return v / S(6);
+}
+
+}  // namespace sinew::geometry
