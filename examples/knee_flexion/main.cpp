@@ -1,5 +1,7 @@
 // The paper's experiment: the biceps femoris contracts and flexes the knee while the four heads
-// of the quadriceps stay passive and stretch. Prints a table and writes it as CSV.
+// of the quadriceps stay passive and stretch, inside a shape-matching fat lattice kept out of
+// the muscles by closest-point projection. Prints a table with the diagnostics, writes CSV.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,11 +16,12 @@
 namespace {
 
 using S = double;
-using KneeScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::SpringMuscle<S>>;
+using KneeScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::OpenMP,
+                               sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
 
 struct Args {
   S duration = 3.0;    // [s]
-  S dt = 1e-4;         // [s]
+  S dt = 2e-4;         // [s]
   S activation = 0.7;  // peak activation of the biceps femoris
   S report = 0.1;      // table interval [s]
   std::string out = "out/knee";
@@ -28,7 +31,7 @@ void usage() {
   std::puts(
       "knee_flexion [options]\n"
       "  --duration S     simulated time in seconds (default 3)\n"
-      "  --dt S           time step in seconds (default 1e-4)\n"
+      "  --dt S           time step in seconds (default 2e-4)\n"
       "  --activation A   peak activation of the biceps femoris, in [0, 1] (default 0.7)\n"
       "  --report S       interval of the printed table in seconds (default 0.1)\n"
       "  --out DIR        output folder for knee_flexion.csv (default out/knee)\n"
@@ -77,9 +80,12 @@ int main(int argc, char** argv) try {
   // the default leg and its six muscles
   sinew::Skeleton<S> leg = sinew::model::leg_skeleton<S>();
   sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
+  muscles.set_surfaces(sinew::model::knee_muscle_surfaces<S>(leg));
+  sinew::ShapeMatchingSkin<S> fat(sinew::model::leg_fat<S>(leg));
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
-  KneeScene scene(leg, options, muscles);
+  options.check_interval = 10;  // energy and NaN checks every 10 steps (2 ms)
+  KneeScene scene(leg, options, muscles, fat);
 
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
@@ -92,10 +98,13 @@ int main(int argc, char** argv) try {
   csv << "time_s,knee_angle_deg,knee_velocity_deg_s,knee_muscle_torque_Nm";
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_N";
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_length_m";
-  csv << ",activation\n";
+  csv << ",activation,worst_volume_ratio,mean_volume_ratio,inverted,max_penetration_m,muscle_volume_min,"
+         "muscle_volume_max\n";
 
-  std::printf("%7s %9s %10s %9s %9s %9s %9s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]", "RF[N]",
-              "VL[N]");
+  std::printf("%7s %9s %9s %8s %8s %8s %8s %8s %5s %9s %8s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]",
+              "RF[N]", "VL[N]", "worstV", "inv", "pen[mm]", "musV");
+  sinew::index worst_inverted = 0;
+  S worst_ratio = 1, worst_muscle = 0;
   auto report = [&]() {
     const auto x = scene.positions<0>();
     const auto v = scene.velocities<0>();
@@ -104,9 +113,16 @@ int main(int argc, char** argv) try {
     csv << scene.time() << ',' << angle << ',' << scene.joint_velocity(knee) * 180 / M_PI << ',' << tau;
     for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.tension(x, v, i);
     for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.length(x, i);
-    csv << ',' << m.activation(flexors[0]) << '\n';
-    std::printf("%7.3f %9.2f %10.3f %9.1f %9.1f %9.1f %9.1f\n", scene.time(), angle, tau, m.tension(x, v, 0),
-                m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3));
+    const sinew::Diagnostics<S> d = sinew::diagnose(scene);
+    const auto [vmin, vmax] = std::minmax_element(d.muscle_volume_ratio.begin(), d.muscle_volume_ratio.end());
+    csv << ',' << m.activation(flexors[0]) << ',' << d.worst_volume_ratio << ',' << d.mean_volume_ratio << ','
+        << d.inverted << ',' << d.max_penetration << ',' << *vmin << ',' << *vmax << '\n';
+    std::printf("%7.3f %9.2f %9.3f %8.1f %8.1f %8.1f %8.1f %8.3f %5ld %9.3f %8.4f\n", scene.time(), angle, tau,
+                m.tension(x, v, 0), m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3), d.worst_volume_ratio,
+                long(d.inverted), d.max_penetration * 1e3, std::abs(*vmin - 1) > std::abs(*vmax - 1) ? *vmin : *vmax);
+    worst_inverted = std::max(worst_inverted, d.inverted);
+    worst_ratio = std::min(worst_ratio, d.worst_volume_ratio);
+    worst_muscle = std::max({worst_muscle, std::abs(*vmin - 1), std::abs(*vmax - 1)});
   };
 
   // step, setting the activation before each step, and report at fixed intervals
@@ -120,7 +136,10 @@ int main(int argc, char** argv) try {
     max_angle = std::max(max_angle, scene.joint_angle(knee));
     if (s % every == 0) report();
   }
-  std::printf("peak knee flexion %.1f deg; table written to %s\n", max_angle * 180 / M_PI, csv_path.c_str());
+  std::printf(
+      "peak knee flexion %.1f deg; worst fat element volume ratio %.3f; most inverted elements at a report %ld;\n"
+      "largest muscle volume change %.2f %%; table written to %s\n",
+      max_angle * 180 / M_PI, worst_ratio, long(worst_inverted), 100 * worst_muscle, csv_path.c_str());
   return 0;
 } catch (const sinew::Unstable& e) {
   std::fprintf(stderr, "%s\nThe table holds the rows before the failure.\n", e.what());

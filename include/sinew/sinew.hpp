@@ -14,6 +14,7 @@
 #include "sinew/integrate/semi_implicit_euler.hpp"
 #include "sinew/integrate/velocity_verlet.hpp"
 #include "sinew/model/leg.hpp"
+#include "sinew/scene/diagnostics.hpp"
 #include "sinew/scene/scene.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/muscle_surface.hpp"

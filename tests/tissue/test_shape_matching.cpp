@@ -137,3 +137,23 @@ TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that name
     CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 0 is flat"));
   }
 }
+
+TEST_CASE("ShapeMatchingSkin: quality counts volume ratios and inverted elements", "[tissue][skin]") {
+  using S = double;
+  sinew::ShapeMatchingSkin<S> skin(box<S>(3, 3, 3, 0.01, 50, 0.05));
+  const sinew::index n = skin.point_count();
+  std::vector<S> q(3 * n);
+  auto x = sinew::points_in_blocks(q.data(), n);
+  // a uniform scale by 0.8 gives every element the volume ratio 0.8^3
+  for (sinew::index i = 0; i < n; ++i) x.set(i, Eigen::Vector3d(0.8 * skin.spec().points[i]));
+  auto quality = skin.quality(x);
+  CHECK(quality.worst_volume_ratio == Approx(0.512));
+  CHECK(quality.mean_volume_ratio == Approx(0.512));
+  CHECK(quality.inverted == 0);
+  // pushing one corner through the opposite face inverts the elements around it
+  const auto& e = skin.spec().elements[0];
+  x.set(e[6], Eigen::Vector3d(x.get(e[0]) - Eigen::Vector3d(0.001, 0.001, 0.001)));
+  quality = skin.quality(x);
+  CHECK(quality.inverted >= 1);
+  CHECK(quality.worst_volume_ratio < 0.512);
+}

@@ -38,6 +38,8 @@ struct MeshView {
   index first_triangle, last_triangle;
   Eigen::Matrix<S, 3, 1> lo, hi;
   Points<const S> axis, axis_velocity;  ///< the muscle's axis points (for the surface velocity)
+  /// Bounds of each slab between two neighbouring rings: a point in none of them is outside.
+  std::vector<std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>>> slabs;
 };
 
 /// A bone capsule in world coordinates with the bone's pose (for its surface velocity).
@@ -111,6 +113,15 @@ struct ClosestPointProjection {
               mv.lo = mv.lo.cwiseMin(surf->vertices().get(k));
               mv.hi = mv.hi.cwiseMax(surf->vertices().get(k));
             }
+            const index K = surf->ring_vertices(m), v0 = surf->first_vertex(m);
+            for (index r = 0; r + 1 < n; ++r) {
+              vec3 lo = vec3::Constant(S(1e30)), hi = vec3::Constant(S(-1e30));
+              for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
+                lo = lo.cwiseMin(surf->vertices().get(k));
+                hi = hi.cwiseMax(surf->vertices().get(k));
+              }
+              mv.slabs.push_back({lo, hi});
+            }
             meshes.push_back(mv);
           }
         }
@@ -122,7 +133,9 @@ struct ClosestPointProjection {
         const S* inv = t.inverse_mass().data();
         for (index i = 0; i < x.size; ++i) {
           if (inv[i] == 0) continue;
-          for (const auto& mesh : meshes) project_out_of_mesh(mesh, x, v, i);
+          // a point pushed out of one muscle may land in an overlapping one: a few passes
+          for (int pass = 0; pass < 4 && project_out_of_meshes(meshes, x, v, i); ++pass) {
+          }
           for (const auto& c : capsules) project_out_of_capsule(c, c.radius, x, v, i);
         }
       }
@@ -130,33 +143,75 @@ struct ClosestPointProjection {
   }
 
  private:
+  /// Whether p lies inside mesh: in its bounds, in one of its slabs, and of winding number 1.
   template <class S>
-  void project_out_of_mesh(const detail::MeshView<S>& mesh, Points<S> x, Points<S> v, index i) const {
-    using vec3 = Eigen::Matrix<S, 3, 1>;
-    const vec3 p = x.get(i);
-    // broad phase: the mesh's bounds; narrow phase: the winding number
-    if ((p.array() < mesh.lo.array()).any() || (p.array() > mesh.hi.array()).any()) return;
-    if (winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle, mesh.last_triangle) < S(0.5)) return;
+  static bool inside(const detail::MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
+    auto in = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
+      return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+    };
+    if (!in(mesh.lo, mesh.hi)) return false;
+    if (std::none_of(mesh.slabs.begin(), mesh.slabs.end(), [&](const auto& b) { return in(b.first, b.second); }))
+      return false;
+    return winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle, mesh.last_triangle) >= S(0.5);
+  }
+
+  /// Closest point to p on the surface of mesh, and the outward normal of its triangle.
+  template <class S>
+  static std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>> closest_on_mesh(const detail::MeshView<S>& mesh,
+                                                                                   const Eigen::Matrix<S, 3, 1>& p) {
     S best = S(1e30);
-    vec3 c = p;
+    Eigen::Matrix<S, 3, 1> c = p, n = Eigen::Matrix<S, 3, 1>::Zero();
     for (index t = mesh.first_triangle; t < mesh.last_triangle; ++t) {
       const auto& tri = mesh.triangles[t];
-      const vec3 q = geometry::closest_on_triangle<S>(p, mesh.vertices.get(tri[0]), mesh.vertices.get(tri[1]),
-                                                      mesh.vertices.get(tri[2]));
-      const S d = (q - p).squaredNorm();
-      if (d < best) best = d, c = q;
+      const Eigen::Matrix<S, 3, 1> a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]),
+                                   d = mesh.vertices.get(tri[2]);
+      const Eigen::Matrix<S, 3, 1> q = geometry::closest_on_triangle<S>(p, a, b, d);
+      const S dist = (q - p).squaredNorm();
+      if (dist < best) best = dist, c = q, n = (b - a).cross(d - a);
     }
-    const S depth = std::sqrt(best);
-    if (depth <= 0) return;
-    const vec3 n = (c - p) / depth;  // outward: p is inside
+    return {c, n.normalized()};
+  }
+
+  /// A point inside one or more muscles moves to the nearest point of the surface of their
+  /// union: the nearest of each containing muscle's closest points that no other muscle
+  /// contains (muscles may overlap, and a point pushed out of one must not land in another).
+  template <class S>
+  bool project_out_of_meshes(const std::vector<detail::MeshView<S>>& meshes, Points<S> x, Points<S> v, index i) const {
+    using vec3 = Eigen::Matrix<S, 3, 1>;
+    const vec3 p = x.get(i);
+    bool any = false;
+    for (const auto& mesh : meshes) any = any || inside(mesh, p);
+    if (!any) return false;
+    // the best candidate outside every other muscle, else the best of all
+    struct Candidate {
+      S depth = S(1e30);
+      vec3 target, normal;
+      const detail::MeshView<S>* owner = nullptr;
+    } free_best, any_best;
+    for (const auto& mesh : meshes) {
+      if (!inside(mesh, p)) continue;
+      // the face normal, not (c - p) / depth, which has no direction for a point on the surface
+      const auto [c, n] = closest_on_mesh(mesh, p);
+      const S depth = (c - p).norm();
+      const vec3 out = c + n * S(offset);
+      bool free = true;
+      for (const auto& other : meshes) free = free && (&other == &mesh || !inside(other, out));
+      if (depth < any_best.depth) any_best = {depth, out, n, &mesh};
+      if (free && depth < free_best.depth) free_best = {depth, out, n, &mesh};
+    }
+    const Candidate& chosen = free_best.owner != nullptr ? free_best : any_best;
+    const detail::MeshView<S>* owner = chosen.owner;
+    const vec3 target = chosen.target, normal = chosen.normal;
+    if (owner == nullptr || (chosen.target - p).norm() == 0) return false;
     // the surface moves with its axis: take the nearest axis point's velocity
     index near = 0;
     S nd = S(1e30);
-    for (index k = 0; k < mesh.axis.size; ++k) {
-      const S d = (mesh.axis.get(k) - c).squaredNorm();
+    for (index k = 0; k < owner->axis.size; ++k) {
+      const S d = (owner->axis.get(k) - target).squaredNorm();
       if (d < nd) nd = d, near = k;
     }
-    place(x, v, i, vec3(c + n * S(offset)), n, mesh.axis_velocity.get(near));
+    place(x, v, i, target, normal, owner->axis_velocity.get(near));
+    return true;
   }
 
   template <class S>

@@ -30,7 +30,19 @@ SINEW_HD inline int extract_rotation(const Eigen::Matrix<S, 3, 3>& A, Eigen::Qua
     const Eigen::Matrix<S, 3, 1> omega = num * (S(1) / (den + S(1e-9)));
     const S w = detail::sqrt_hd(omega.squaredNorm());
     if (w < tol) break;
-    q = Eigen::Quaternion<S>(Eigen::AngleAxis<S>(w, omega / w)) * q;
+    // the turn by angle w about omega / w, as a quaternion (cos(w/2), sin(w/2) omega / w); below
+    // w = 0.01 the series to w^4 is exact to rounding in double and spares sin and cos
+    S c, s;
+    if (w < S(0.01)) {
+      c = S(1) - w * w / S(8);
+      s = S(0.5) - w * w / S(48);
+    } else {
+      using std::cos;
+      using std::sin;
+      c = cos(S(0.5) * w);
+      s = sin(S(0.5) * w) / w;
+    }
+    q = Eigen::Quaternion<S>(c, s * omega(0), s * omega(1), s * omega(2)) * q;
     q.normalize();
   }
   return it;

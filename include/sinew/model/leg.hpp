@@ -2,12 +2,17 @@
 // and the paper's six knee muscles as spring chains with forces after Delp et al. (1990).
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "sinew/geometry/closest.hpp"
 #include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/shape_matching_skin.hpp"
 #include "sinew/tissue/spring_muscle.hpp"
 
 namespace sinew::model {
@@ -70,14 +75,24 @@ Skeleton<S> leg_skeleton(const LegOptions<S>& o = {}) {
   Skeleton<S> sk(BoneSpec<S>{LegNames::pelvis});
   JointSpec<S> hip{LegNames::hip, 0, vec3(0, 0, 0), vec3(1, 0, 0)};
   hip.locked = o.hip_locked;
-  const index thigh = sk.add_bone(de_leva_bone(LegNames::thigh, de_leva_thigh, o.body_mass), hip);
+  // the femur and the tibia as capsules for the collision rules (shaft radii about 1.4 and
+  // 1.6 cm; the condyles are wider, so the capsules end a little short of the knee)
+  BoneSpec<S> thigh_bone = de_leva_bone(LegNames::thigh, de_leva_thigh, o.body_mass);
+  thigh_bone.capsule_a = vec3(0, 0, -S(0.05));
+  thigh_bone.capsule_b = vec3(0, 0, -thigh_l + S(0.03));
+  thigh_bone.capsule_radius = S(0.014);
+  const index thigh = sk.add_bone(thigh_bone, hip);
   JointSpec<S> knee{LegNames::knee, thigh, vec3(0, 0, -thigh_l), vec3(-1, 0, 0), o.knee_angle};
   knee.damping = o.knee_damping;
   knee.lower = 0;
   knee.upper = o.knee_upper;
   knee.limit_stiffness = o.knee_limit_stiffness;
   knee.limit_damping = o.knee_limit_damping;
-  const index shank = sk.add_bone(de_leva_bone(LegNames::shank, de_leva_shank, o.body_mass), knee);
+  BoneSpec<S> shank_bone = de_leva_bone(LegNames::shank, de_leva_shank, o.body_mass);
+  shank_bone.capsule_a = vec3(0, 0, -S(0.03));
+  shank_bone.capsule_b = vec3(0, 0, -shank_l + S(0.05));
+  shank_bone.capsule_radius = S(0.016);
+  const index shank = sk.add_bone(shank_bone, knee);
   JointSpec<S> pat{LegNames::patella, thigh, vec3(0, 0, -thigh_l), vec3(-1, 0, 0)};
   pat.coupled_to = sk.joint_index(LegNames::knee);
   pat.coupling_ratio = o.patella_ratio;
@@ -150,6 +165,105 @@ std::vector<MuscleSpec<S>> knee_muscles(const Skeleton<S>& sk, index segments = 
     out.push_back(m);
   }
   return out;
+}
+
+/// Round rest cross-sections for the six knee muscles on `sk` (a leg_skeleton at its rest
+/// pose), in the order of knee_muscle_table: a cylinder of the muscle's mass and length,
+/// r = sqrt(m / (rho pi L)) with muscle density rho = 1060 kg/m^3 (Mendez & Keys 1960).
+template <class S>
+std::vector<SurfaceSpec<S>> knee_muscle_surfaces(const Skeleton<S>& sk, index ring_vertices = 12) {
+  std::vector<Pose<S>> poses(static_cast<std::size_t>(sk.bone_count()));
+  std::vector<S> theta(static_cast<std::size_t>(sk.dof_count())), rate(theta.size(), S(0));
+  sk.initial_state(theta.data(), rate.data());
+  sk.forward(theta.data(), rate.data(), poses.data());
+  std::vector<SurfaceSpec<S>> out;
+  for (const KneeMuscle<S>& km : knee_muscle_table<S>()) {
+    const S length = (poses[sk.bone_index(km.origin_bone)].point(km.origin) -
+                      poses[sk.bone_index(km.insertion_bone)].point(km.insertion))
+                         .norm();
+    SurfaceSpec<S> s;
+    s.ring_vertices = ring_vertices;
+    s.radius_a = s.radius_b = std::sqrt(km.mass / (S(1060) * S(M_PI) * length));
+    s.reference = {1, 0, 0};
+    out.push_back(s);
+  }
+  return out;
+}
+
+/// Settings of the fat and skin lattice around the leg.
+template <class S>
+struct FatOptions {
+  S top = S(-0.08);                                 ///< highest ring [m]
+  S bottom = S(-0.70);                              ///< lowest ring [m]
+  S ring_spacing = S(0.02);                         ///< [m]
+  index rays = 16;                                  ///< points per ring around the leg
+  index layers = 2;                                 ///< elements through the thickness
+  S thigh_inner = S(0.08), thigh_outer = S(0.095);  ///< radii around the femur [m]
+  S shank_inner = S(0.05), shank_outer = S(0.062);  ///< radii around the tibia [m]
+  S knee_band = S(0.08);                            ///< inner points within this of the knee stay free [m]
+  S stiffness = 200;                                ///< k_e away from the knee [N/m]
+  S knee_stiffness = 600;                           ///< k_e of the elements within the knee band [N/m]
+  S damping_ratio = S(0.3);
+  S density = 900;  ///< fat [kg/m^3]
+};
+
+/// The fat and skin of the leg as a lattice of rings (along the leg) x rays (around it) x
+/// layers (through the thickness), built at the rest pose of `sk` (a leg_skeleton). Inner
+/// points attach to the femur above the knee band and to the tibia below it.
+template <class S>
+SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  SkinSpec<S> s;
+  s.name = "fat";
+  const S knee_z = -S(de_leva_thigh.length);
+  const index rings = static_cast<index>(std::llround(double((o.top - o.bottom) / o.ring_spacing))) + 1;
+  const index K = o.rays, L = o.layers;
+  auto id = [&](index r, index k, index l) { return (r * K + (k % K)) * (L + 1) + l; };
+  // radii blend from the thigh's to the shank's across the knee band
+  auto radius = [&](S z, S thigh, S shank) {
+    const S t = std::clamp((knee_z + o.knee_band - z) / (2 * o.knee_band), S(0), S(1));
+    return thigh + (shank - thigh) * t;
+  };
+  for (index r = 0; r < rings; ++r) {
+    const S z = o.top - S(r) * o.ring_spacing;
+    const S ri = radius(z, o.thigh_inner, o.shank_inner), ro = radius(z, o.thigh_outer, o.shank_outer);
+    for (index k = 0; k < K; ++k) {
+      const S th = S(2 * M_PI) * S(k) / S(K);
+      for (index l = 0; l <= L; ++l) {
+        const S rr = ri + (ro - ri) * S(l) / S(L);
+        s.points.push_back(vec3(rr * std::cos(th), rr * std::sin(th), z));
+      }
+    }
+  }
+  // elements: corners (ray, layer, ring) so that the corner Jacobians are positive
+  for (index r = 0; r + 1 < rings; ++r)
+    for (index k = 0; k < K; ++k)
+      for (index l = 0; l < L; ++l) {
+        s.elements.push_back({id(r, k, l), id(r, k + 1, l), id(r, k + 1, l + 1), id(r, k, l + 1), id(r + 1, k, l),
+                              id(r + 1, k + 1, l), id(r + 1, k + 1, l + 1), id(r + 1, k, l + 1)});
+        const S zc = o.top - (S(r) + S(0.5)) * o.ring_spacing;
+        s.stiffness.push_back(std::abs(zc - knee_z) < o.knee_band ? o.knee_stiffness : o.stiffness);
+      }
+  // masses: each element's volume spread over its 8 points; dampers from the damping ratio
+  s.mass.assign(s.points.size(), S(0));
+  for (const auto& e : s.elements) {
+    std::array<vec3, 8> c;
+    for (int l = 0; l < 8; ++l) c[l] = s.points[static_cast<std::size_t>(e[l])];
+    const S m = o.density * geometry::hex_volume<S>(c.data()) / S(8);
+    for (index p : e) s.mass[static_cast<std::size_t>(p)] += m;
+  }
+  for (std::size_t e = 0; e < s.elements.size(); ++e) {
+    const S m = s.mass[static_cast<std::size_t>(s.elements[e][0])];
+    s.damping.push_back(S(2) * o.damping_ratio * std::sqrt(s.stiffness[e] * m));
+  }
+  // the inner boundary rides on the bones, except across the knee
+  const index thigh = sk.bone_index(LegNames::thigh), shank = sk.bone_index(LegNames::shank);
+  for (index r = 0; r < rings; ++r) {
+    const S z = o.top - S(r) * o.ring_spacing;
+    if (std::abs(z - knee_z) < o.knee_band) continue;
+    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, id(r, k, 0)});
+  }
+  return s;
 }
 
 }  // namespace sinew::model

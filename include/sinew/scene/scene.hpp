@@ -192,8 +192,9 @@ class BasicScene {
       });
     }
     if constexpr (Collision::active) {
-      // the rule moves points: what it changes in the energy is work done on the scene
-      if (options_.check_interval > 0) {
+      // the rule moves points: what it changes in the energy is work done on the scene,
+      // measured on the checked steps (on the others it counts towards the tolerance)
+      if (options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0) {
         const S before = energy().total();
         collision_.resolve(*this);
         constraint_work_ += energy().total() - before;

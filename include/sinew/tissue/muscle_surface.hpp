@@ -141,6 +141,8 @@ class MuscleSurface {
   }
 
   index muscle_count() const { return static_cast<index>(chains_.size()); }
+  /// Vertices per ring of muscle m; ring i's vertices start at first_vertex(m) + i * ring_vertices(m).
+  index ring_vertices(index m) const { return specs_[static_cast<std::size_t>(m)].ring_vertices; }
   const ChainLayout& chain(index m) const { return chains_[static_cast<std::size_t>(m)]; }
   index vertex_count() const { return static_cast<index>(x_.size()); }
   /// Vertices of all surfaces.

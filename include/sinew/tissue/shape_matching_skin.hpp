@@ -12,6 +12,7 @@
 
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"
+#include "sinew/geometry/closest.hpp"
 #include "sinew/kernels/shape_matching.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/concept.hpp"
@@ -31,6 +32,15 @@ struct SkinSpec {
   /// rest pose. The inner boundary of the fat is attached this way.
   std::vector<std::pair<index, index>> attached;
   int iterations = 3;  ///< rotation-fit iterations per evaluation (warm-started)
+};
+
+/// Element quality of a skin: volume ratios (current over rest) and inverted elements.
+template <class S>
+struct SkinQuality {
+  S worst_volume_ratio = 1;  ///< smallest current / rest volume
+  S mean_volume_ratio = 1;
+  index inverted = 0;  ///< elements with a corner Jacobian <= 0 (inverted or collapsed)
+  index worst_element = -1;
 };
 
 /// Shape-matching skin (the paper's Eq. 2-3; Mueller et al. 2005; per-element stiffness).
@@ -95,6 +105,14 @@ class ShapeMatchingSkin {
     const auto ue = static_cast<std::size_t>(ne);
     qw_.assign(ue, S(1)), qx_.assign(ue, S(0)), qy_.assign(ue, S(0)), qz_.assign(ue, S(0));
     cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0), mvx_.assign(ue, 0), mvy_.assign(ue, 0), mvz_.assign(ue, 0);
+    rest_volume_.resize(ue);
+    for (index e = 0; e < ne; ++e) {
+      std::array<vec3, 8> c;
+      for (int l = 0; l < nv; ++l) c[l] = spec_.points[static_cast<std::size_t>(spec_.elements[e][l])];
+      rest_volume_[e] = geometry::hex_volume<S>(c.data());
+      detail::require(geometry::min_corner_jacobian<S>(c.data()) > 0,
+                      who + "element " + std::to_string(e) + " is inverted at rest (check its corner order)");
+    }
     inv_mass_.resize(static_cast<std::size_t>(np));
     for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
   }
@@ -188,10 +206,13 @@ class ShapeMatchingSkin {
   void attachment_forces(Points<const S>, Points<const S>, Sink&&) const {}
 
   /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$,
-  /// with the elements fitted to x.
+  /// with each element's centroid taken at x and its rotation from the last evaluation: R is
+  /// the minimiser, so a rotation one step old changes the energy only to second order.
   template <class Exec>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    for_each(exec, element_count(), fit_kernel(x, v));
+    kernels::ElementFit<S> centroids = fit_kernel(x, v);
+    centroids.iterations = 0;
+    for_each(exec, element_count(), centroids);
     const S* m = spec_.mass.data();
     const S* inv = inv_mass_.data();
     const kernels::PointGoalAccel<S> gk = goal_kernel(x, v, Points<S>{}, g);
@@ -231,6 +252,23 @@ class ShapeMatchingSkin {
     return "ShapeMatchingSkin '" + spec_.name + "', point " + std::to_string(i);
   }
 
+  /// Volume ratios and inverted elements at positions x.
+  SkinQuality<S> quality(Points<const S> x) const {
+    SkinQuality<S> q;
+    q.worst_volume_ratio = S(1e30);
+    S sum = 0;
+    for (index e = 0; e < element_count(); ++e) {
+      std::array<vec3, 8> c;
+      for (int l = 0; l < nv; ++l) c[l] = x.get(spec_.elements[e][l]);
+      const S r = geometry::hex_volume<S>(c.data()) / rest_volume_[e];
+      sum += r;
+      if (r < q.worst_volume_ratio) q.worst_volume_ratio = r, q.worst_element = e;
+      if (geometry::min_corner_jacobian<S>(c.data()) <= 0) ++q.inverted;
+    }
+    q.mean_volume_ratio = sum / S(element_count());
+    return q;
+  }
+
   /// Per point: 1/m, and 0 for attached points.
   const std::vector<S>& inverse_mass() const { return inv_mass_; }
 
@@ -246,7 +284,7 @@ class ShapeMatchingSkin {
   std::vector<index> start_, slot_;
   // per element state of the last fit (written by the const accelerations: the warm start)
   mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_, mvx_, mvy_, mvz_;
-  std::vector<S> inv_mass_;
+  std::vector<S> inv_mass_, rest_volume_;
   std::vector<vec3> local_;
 };
 
