@@ -44,8 +44,10 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
     for (index i = 0; i < n; ++i) k(i);
     return;
   }
-#if defined(_OPENMP)
+#if defined(_OPENMP) && !defined(SINEW_NO_SIMD)
 #pragma omp parallel for simd schedule(static) num_threads(detail::thread_count(p))
+#elif defined(_OPENMP)
+#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
 #endif
   for (index i = 0; i < n; ++i) k(i);
 }

@@ -6,7 +6,9 @@
 
 /// Marks a for_each loop as free of dependences between iterations, so that it vectorizes
 /// without alias checks. The Execution concept requires kernels to be such loops.
-#if defined(_OPENMP)
+#if defined(SINEW_NO_SIMD)
+#define SINEW_SIMD_LOOP
+#elif defined(_OPENMP)
 #define SINEW_SIMD_LOOP _Pragma("omp simd")
 #elif defined(__GNUC__) && !defined(__clang__)
 #define SINEW_SIMD_LOOP _Pragma("GCC ivdep")

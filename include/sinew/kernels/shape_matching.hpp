@@ -41,6 +41,9 @@ struct ElementFit {
   S* mvx;  ///< mean velocity per element
   S* mvy;
   S* mvz;
+  S* goal_x;  ///< goal position per slot (8 per element): c + R r
+  S* goal_y;
+  S* goal_z;
   int iterations;
 
   SINEW_HD void operator()(index e) const {
@@ -65,10 +68,17 @@ struct ElementFit {
     qw[e] = q.w(), qx[e] = q.x(), qy[e] = q.y(), qz[e] = q.z();
     cx[e] = c(0), cy[e] = c(1), cz[e] = c(2);
     mvx[e] = mv(0), mvy[e] = mv(1), mvz[e] = mv(2);
+    // the goal of each of its points, the paper's Eq. 3: g = c + R r
+    const Eigen::Matrix<S, 3, 3> R = q.toRotationMatrix();
+    for (int l = 0; l < element_vertices; ++l) {
+      const index k = element_vertices * e + l;
+      const vec3 g = c + R * vec3(rx[k], ry[k], rz[k]);
+      goal_x[k] = g(0), goal_y[k] = g(1), goal_z[k] = g(2);
+    }
   }
 };
 
-/// Accelerations of the skin's points: each point gathers the goals of its own elements
+/// Accelerations of the skin's points: each point gathers the goals that ElementFit stored for it
 /// (a compressed list, so no two threads write one point):
 /// \f[ f_i = \frac{1}{|E_i|}\sum_{e \ni i} \left[k_e\,(c_e + R_e r_{e,i} - x_i) - d_e\,(v_i - \bar v_e)\right],
 ///     \qquad a_i = f_i / m_i + g \f]
@@ -84,17 +94,10 @@ struct PointGoalAccel {
   const S* vz;
   const index* start;  ///< point i's entries are [start[i], start[i + 1])
   const index* slot;   ///< entry -> element * 8 + local vertex
-  const S* rx;
-  const S* ry;
-  const S* rz;
-  const S* qw;
-  const S* qx;
-  const S* qy;
-  const S* qz;
-  const S* cx;
-  const S* cy;
-  const S* cz;
-  const S* mvx;
+  const S* goal_x;     ///< goals per slot, from ElementFit
+  const S* goal_y;
+  const S* goal_z;
+  const S* mvx;  ///< mean velocity per element
   const S* mvy;
   const S* mvz;
   const S* k;        ///< per element [N/m]
@@ -103,7 +106,7 @@ struct PointGoalAccel {
   S* ax;
   S* ay;
   S* az;
-  S gx, gy, gz;
+  S gx, gy, gz;  ///< gravity [m/s^2]
 
   SINEW_HD void operator()(index i) const {
     using vec3 = Eigen::Matrix<S, 3, 1>;
@@ -112,9 +115,7 @@ struct PointGoalAccel {
     const index b = start[i], n = start[i + 1] - b;
     for (index j = b; j < b + n; ++j) {
       const index s = slot[j], e = s / element_vertices;
-      const Eigen::Quaternion<S> q(qw[e], qx[e], qy[e], qz[e]);
-      const vec3 goal = vec3(cx[e], cy[e], cz[e]) + q * vec3(rx[s], ry[s], rz[s]);
-      f += k[e] * (goal - xi) - damping[e] * (vi - vec3(mvx[e], mvy[e], mvz[e]));
+      f += k[e] * (vec3(goal_x[s], goal_y[s], goal_z[s]) - xi) - damping[e] * (vi - vec3(mvx[e], mvy[e], mvz[e]));
     }
     const S w = n > 0 ? inv_mass[i] / S(n) : S(0);
     ax[i] = w * f(0) + gx;

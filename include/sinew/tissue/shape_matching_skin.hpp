@@ -77,7 +77,7 @@ class ShapeMatchingSkin {
     }
     // rest offsets from each element's rest centroid; a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
-    rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns);
+    rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns), gx_.resize(ns), gy_.resize(ns), gz_.resize(ns);
     for (index e = 0; e < ne; ++e) {
       const auto& el = spec_.elements[static_cast<std::size_t>(e)];
       vec3 c = vec3::Zero();
@@ -154,41 +154,25 @@ class ShapeMatchingSkin {
   }
 
   kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
-    return {x.x,        x.y,        x.z,        v.x,         v.y,         v.z,         verts_.data(),
-            rx_.data(), ry_.data(), rz_.data(), qw_.data(),  qx_.data(),  qy_.data(),  qz_.data(),
-            cx_.data(), cy_.data(), cz_.data(), mvx_.data(), mvy_.data(), mvz_.data(), spec_.iterations};
+    kernels::ElementFit<S> k;
+    k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
+    k.verts = verts_.data(), k.rx = rx_.data(), k.ry = ry_.data(), k.rz = rz_.data();
+    k.qw = qw_.data(), k.qx = qx_.data(), k.qy = qy_.data(), k.qz = qz_.data();
+    k.cx = cx_.data(), k.cy = cy_.data(), k.cz = cz_.data();
+    k.mvx = mvx_.data(), k.mvy = mvy_.data(), k.mvz = mvz_.data();
+    k.goal_x = gx_.data(), k.goal_y = gy_.data(), k.goal_z = gz_.data();
+    k.iterations = spec_.iterations;
+    return k;
   }
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    return {x.x,
-            x.y,
-            x.z,
-            v.x,
-            v.y,
-            v.z,
-            start_.data(),
-            slot_.data(),
-            rx_.data(),
-            ry_.data(),
-            rz_.data(),
-            qw_.data(),
-            qx_.data(),
-            qy_.data(),
-            qz_.data(),
-            cx_.data(),
-            cy_.data(),
-            cz_.data(),
-            mvx_.data(),
-            mvy_.data(),
-            mvz_.data(),
-            spec_.stiffness.data(),
-            spec_.damping.data(),
-            inv_mass_.data(),
-            a.x,
-            a.y,
-            a.z,
-            g(0),
-            g(1),
-            g(2)};
+    kernels::PointGoalAccel<S> k;
+    k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
+    k.start = start_.data(), k.slot = slot_.data();
+    k.goal_x = gx_.data(), k.goal_y = gy_.data(), k.goal_z = gz_.data();
+    k.mvx = mvx_.data(), k.mvy = mvy_.data(), k.mvz = mvz_.data();
+    k.k = spec_.stiffness.data(), k.damping = spec_.damping.data(), k.inv_mass = inv_mass_.data();
+    k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
+    return k;
   }
 
   /// Moves the attached points with their bones.
@@ -215,7 +199,9 @@ class ShapeMatchingSkin {
     for_each(exec, element_count(), centroids);
     const S* m = spec_.mass.data();
     const S* inv = inv_mass_.data();
-    const kernels::PointGoalAccel<S> gk = goal_kernel(x, v, Points<S>{}, g);
+    const index* start = start_.data();
+    const index* slot = slot_.data();
+    const S *gx = gx_.data(), *gy = gy_.data(), *gz = gz_.data(), *k = spec_.stiffness.data();
     return reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
       TissueEnergy<S> e;
       const vec3 xi = x.get(i);
@@ -223,12 +209,10 @@ class ShapeMatchingSkin {
         e.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
         e.gravity = -m[i] * g.dot(xi);
       }
-      const index b = gk.start[i], n = gk.start[i + 1] - b;
+      const index b = start[i], n = start[i + 1] - b;
       for (index j = b; j < b + n; ++j) {
-        const index s = gk.slot[j], el = s / nv;
-        const Eigen::Quaternion<S> q(gk.qw[el], gk.qx[el], gk.qy[el], gk.qz[el]);
-        const vec3 goal = vec3(gk.cx[el], gk.cy[el], gk.cz[el]) + q * vec3(gk.rx[s], gk.ry[s], gk.rz[s]);
-        e.elastic += S(0.5) * gk.k[el] * (goal - xi).squaredNorm() / S(n);
+        const index s = slot[j];
+        e.elastic += S(0.5) * k[s / nv] * (vec3(gx[s], gy[s], gz[s]) - xi).squaredNorm() / S(n);
       }
       return e;
     });
@@ -284,6 +268,8 @@ class ShapeMatchingSkin {
   std::vector<index> start_, slot_;
   // per element state of the last fit (written by the const accelerations: the warm start)
   mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_, mvx_, mvy_, mvz_;
+  // per slot: the goal of the last fit
+  mutable std::vector<S> gx_, gy_, gz_;
   std::vector<S> inv_mass_, rest_volume_;
   std::vector<vec3> local_;
 };

@@ -1,0 +1,83 @@
+// Tissue kernels per element: the shape-matching pass (rotation fit plus goal gather) per
+// point, and the muscle-surface update per vertex, on 1 and 2 threads.
+#include <sinew/sinew.hpp>
+
+#include "../support.hpp"
+
+namespace {
+
+using S = double;
+
+/// A box lattice of n^3 points, one hexahedron per cell.
+sinew::SkinSpec<S> box(int n) {
+  sinew::SkinSpec<S> s;
+  auto id = [&](int i, int j, int l) { return sinew::index(i + n * (j + n * l)); };
+  for (int l = 0; l < n; ++l)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) s.points.push_back({S(i) * 0.01, S(j) * 0.01, S(l) * 0.01});
+  for (int l = 0; l + 1 < n; ++l)
+    for (int j = 0; j + 1 < n; ++j)
+      for (int i = 0; i + 1 < n; ++i)
+        s.elements.push_back({id(i, j, l), id(i + 1, j, l), id(i + 1, j + 1, l), id(i, j + 1, l), id(i, j, l + 1),
+                              id(i + 1, j, l + 1), id(i + 1, j + 1, l + 1), id(i, j + 1, l + 1)});
+  s.stiffness.assign(s.elements.size(), 100);
+  s.damping.assign(s.elements.size(), 0.1);
+  s.mass.assign(s.points.size(), 0.001);
+  s.iterations = 1;
+  return s;
+}
+
+/// One shape-matching evaluation (fit every element, gather every point), ns per point.
+void BM_ShapeMatching(benchmark::State& state) {
+  const sinew::ShapeMatchingSkin<S> skin(box(int(state.range(0))));
+  const sinew::index n = skin.point_count();
+  std::vector<S> q(3 * n), v(3 * n, 0), a(3 * n);
+  for (sinew::index i = 0; i < n; ++i) {
+    const auto p = skin.spec().points[i];
+    q[i] = 1.1 * p.x(), q[n + i] = p.y() + 0.1 * p.x(), q[2 * n + i] = p.z();
+  }
+  const sinew::OpenMP exec{0, int(state.range(1))};
+  const auto x = sinew::points_in_blocks<const S>(q.data(), n), vel = sinew::points_in_blocks<const S>(v.data(), n);
+  for (auto _ : state) {
+    skin.accelerations(exec, 0.0, x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, -9.81});
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(n));
+}
+
+/// The surface update of `chains` muscles of 16 segments and 12 vertices per ring, ns per vertex.
+void BM_SurfaceUpdate(benchmark::State& state) {
+  const int chains = int(state.range(0));
+  std::vector<sinew::MuscleSpec<S>> specs;
+  for (int c = 0; c < chains; ++c) {
+    sinew::MuscleSpec<S> m;
+    m.name = "m" + std::to_string(c);
+    m.origin = {0, {S(c) * 0.05, 0, 0}};
+    m.segments = 16;
+    m.mass = 0.1;
+    m.stiffness = 100;
+    for (int i = 0; i <= 16; ++i) m.path.push_back({S(c) * 0.05, 0.001 * i * i, -S(i) * 0.02});
+    specs.push_back(m);
+  }
+  sinew::SpringMuscle<S> muscle(specs);
+  sinew::Skeleton<S> sk;
+  muscle.bind(sk);
+  const sinew::index n = muscle.point_count();
+  std::vector<S> q(3 * n), v(3 * n);
+  const sinew::Pose<S> root{};
+  muscle.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+  sinew::MuscleSurface<S> surf(muscle.layout(), std::vector<sinew::SurfaceSpec<S>>(chains),
+                               sinew::points_in_blocks<const S>(q.data(), n), &root);
+  for (sinew::index i = 0; i < n; ++i) q[2 * n + i] *= 0.8;  // shortened
+  for (auto _ : state) {
+    surf.update(sinew::points_in_blocks<const S>(q.data(), n), &root);
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(surf.vertex_count()));
+}
+
+}  // namespace
+
+BENCHMARK(BM_ShapeMatching)->ArgsProduct({{10, 22, 47}, {1, 2}})->UseRealTime();
+BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();
+BENCHMARK_MAIN();
