@@ -51,5 +51,12 @@ inline void require(bool ok, const std::string& message) {
   if (!ok) throw InvalidInput("sinew: " + message);
 }
 
+/// Throws InvalidInput with the message `make()` builds; the message is built only on failure
+/// (for checks inside loops over many elements).
+template <class Make>
+inline void require_lazy(bool ok, const Make& make) {
+  if (!ok) throw InvalidInput("sinew: " + make());
+}
+
 }  // namespace detail
 }  // namespace sinew

@@ -63,17 +63,19 @@ class ShapeMatchingSkin {
     detail::require(static_cast<index>(spec_.mass.size()) == np, who + "needs one mass per point");
     detail::require(spec_.iterations >= 1, who + "iterations must be >= 1");
     for (index i = 0; i < np; ++i)
-      detail::require(std::isfinite(double(spec_.mass[i])) && spec_.mass[i] > 0,
-                      who + "point " + std::to_string(i) + ": mass must be > 0");
+      detail::require_lazy(std::isfinite(double(spec_.mass[i])) && spec_.mass[i] > 0,
+                           [&] { return who + "point " + std::to_string(i) + ": mass must be > 0"; });
     for (index e = 0; e < ne; ++e) {
       const auto ue = static_cast<std::size_t>(e);
-      detail::require(std::isfinite(double(spec_.stiffness[ue])) && spec_.stiffness[ue] > 0,
-                      who + "element " + std::to_string(e) + ": stiffness must be > 0");
-      detail::require(std::isfinite(double(spec_.damping[ue])) && spec_.damping[ue] >= 0,
-                      who + "element " + std::to_string(e) + ": damping must be >= 0");
+      detail::require_lazy(std::isfinite(double(spec_.stiffness[ue])) && spec_.stiffness[ue] > 0,
+                           [&] { return who + "element " + std::to_string(e) + ": stiffness must be > 0"; });
+      detail::require_lazy(std::isfinite(double(spec_.damping[ue])) && spec_.damping[ue] >= 0,
+                           [&] { return who + "element " + std::to_string(e) + ": damping must be >= 0"; });
       for (index p : spec_.elements[ue])
-        detail::require(p >= 0 && p < np, who + "element " + std::to_string(e) + " names point " + std::to_string(p) +
-                                              ", but there are " + std::to_string(np));
+        detail::require_lazy(p >= 0 && p < np, [&] {
+          return who + "element " + std::to_string(e) + " names point " + std::to_string(p) + ", but there are " +
+                 std::to_string(np);
+        });
     }
     // rest offsets from each element's rest centroid; a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
@@ -91,8 +93,8 @@ class ShapeMatchingSkin {
         verts_[k] = el[l];
         Aqq += r * r.transpose();
       }
-      detail::require(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
-                      who + "element " + std::to_string(e) + " is flat or collapsed at rest");
+      detail::require_lazy(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
+                           [&] { return who + "element " + std::to_string(e) + " is flat or collapsed at rest"; });
     }
     // the per-point list of (element, vertex) slots, in element order (a CSR gather list)
     start_.assign(static_cast<std::size_t>(np + 1), 0);
@@ -110,8 +112,9 @@ class ShapeMatchingSkin {
       std::array<vec3, 8> c;
       for (int l = 0; l < nv; ++l) c[l] = spec_.points[static_cast<std::size_t>(spec_.elements[e][l])];
       rest_volume_[e] = geometry::hex_volume<S>(c.data());
-      detail::require(geometry::min_corner_jacobian<S>(c.data()) > 0,
-                      who + "element " + std::to_string(e) + " is inverted at rest (check its corner order)");
+      detail::require_lazy(geometry::min_corner_jacobian<S>(c.data()) > 0, [&] {
+        return who + "element " + std::to_string(e) + " is inverted at rest (check its corner order)";
+      });
     }
     inv_mass_.resize(static_cast<std::size_t>(np));
     for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
