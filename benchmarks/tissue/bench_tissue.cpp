@@ -8,21 +8,9 @@ namespace {
 
 using S = double;
 
-/// A box lattice of n^3 points, one hexahedron per cell.
+/// A box lattice of n^3 points, one warm-started rotation iteration per evaluation.
 sinew::SkinSpec<S> box(int n) {
-  sinew::SkinSpec<S> s;
-  auto id = [&](int i, int j, int l) { return sinew::index(i + n * (j + n * l)); };
-  for (int l = 0; l < n; ++l)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) s.points.push_back({S(i) * 0.01, S(j) * 0.01, S(l) * 0.01});
-  for (int l = 0; l + 1 < n; ++l)
-    for (int j = 0; j + 1 < n; ++j)
-      for (int i = 0; i + 1 < n; ++i)
-        s.elements.push_back({id(i, j, l), id(i + 1, j, l), id(i + 1, j + 1, l), id(i, j + 1, l), id(i, j, l + 1),
-                              id(i + 1, j, l + 1), id(i + 1, j + 1, l + 1), id(i, j + 1, l + 1)});
-  s.stiffness.assign(s.elements.size(), 100);
-  s.damping.assign(s.elements.size(), 0.1);
-  s.mass.assign(s.points.size(), 0.001);
+  sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(n, n, n, 0.01, 100, 0.1, 0.001);
   s.iterations = 1;
   return s;
 }

@@ -32,22 +32,9 @@ sinew::SpringMuscle<S> rod() {
   return muscle;
 }
 
-/// A box lattice of n^3 points at spacing h with its corner at `lo`.
+/// A soft box lattice of n^3 points at spacing h with its corner at `lo`.
 sinew::SkinSpec<S> box(int n, S h, const vec3& lo) {
-  sinew::SkinSpec<S> s;
-  auto id = [&](int i, int j, int l) { return sinew::index(i + n * (j + n * l)); };
-  for (int l = 0; l < n; ++l)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) s.points.push_back(lo + h * vec3(i, j, l));
-  for (int l = 0; l + 1 < n; ++l)
-    for (int j = 0; j + 1 < n; ++j)
-      for (int i = 0; i + 1 < n; ++i)
-        s.elements.push_back({id(i, j, l), id(i + 1, j, l), id(i + 1, j + 1, l), id(i, j + 1, l), id(i, j, l + 1),
-                              id(i + 1, j, l + 1), id(i + 1, j + 1, l + 1), id(i, j + 1, l + 1)});
-  s.stiffness.assign(s.elements.size(), 10.0);
-  s.damping.assign(s.elements.size(), 0.01);
-  s.mass.assign(s.points.size(), 0.001);
-  return s;
+  return sinew::model::box_lattice<S>(n, n, n, h, 10.0, 0.01, 0.001, lo);
 }
 
 /// Inside the rod's prism: |x| < HALF and inside the K-gon inscribed in the circle of radius R

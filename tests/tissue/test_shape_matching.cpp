@@ -10,23 +10,10 @@
 
 namespace {
 
-/// A box lattice of nx * ny * nz points at spacing h, one hexahedron per cell.
+/// A box lattice of nx * ny * nz points at spacing h, point masses 10 g.
 template <class S>
 sinew::SkinSpec<S> box(int nx, int ny, int nz, S h, S k, S d) {
-  sinew::SkinSpec<S> s;
-  auto id = [&](int i, int j, int l) { return sinew::index(i + nx * (j + ny * l)); };
-  for (int l = 0; l < nz; ++l)
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) s.points.push_back({S(i) * h, S(j) * h, S(l) * h});
-  for (int l = 0; l + 1 < nz; ++l)
-    for (int j = 0; j + 1 < ny; ++j)
-      for (int i = 0; i + 1 < nx; ++i)
-        s.elements.push_back({id(i, j, l), id(i + 1, j, l), id(i + 1, j + 1, l), id(i, j + 1, l), id(i, j, l + 1),
-                              id(i + 1, j, l + 1), id(i + 1, j + 1, l + 1), id(i, j + 1, l + 1)});
-  s.stiffness.assign(s.elements.size(), k);
-  s.damping.assign(s.elements.size(), d);
-  s.mass.assign(s.points.size(), S(0.01));
-  return s;
+  return sinew::model::box_lattice<S>(nx, ny, nz, h, k, d, S(0.01));
 }
 
 /// Largest force magnitude (m * |a|) over the points for positions x, no gravity.
