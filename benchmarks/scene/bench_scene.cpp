@@ -82,15 +82,13 @@ void BM_KneeScene(benchmark::State& state) {
 /// The knee example's full scene: muscles with surfaces, the fat lattice and the closest-point
 /// rule, dt = 2e-4 s, checks every 10 steps.
 void BM_KneeSkinScene(benchmark::State& state) {
-  auto leg = sinew::model::leg_skeleton<S>();
-  sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
-  muscles.set_surfaces(sinew::model::knee_muscle_surfaces<S>(leg));
+  auto model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> o;
   o.dt = 2e-4;
   o.check_interval = 10;
   sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::OpenMP, sinew::SpringMuscle<S>,
                sinew::ShapeMatchingSkin<S>>
-      scene(leg, o, muscles, sinew::ShapeMatchingSkin<S>(sinew::model::leg_fat<S>(leg)));
+      scene(model.skeleton, o, model.muscles, model.fat);
   scene.tissue<0>().set_activation(0, 0.5);
   scene.tissue<0>().set_activation(1, 0.5);
   for (auto _ : state) scene.step();

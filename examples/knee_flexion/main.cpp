@@ -78,14 +78,11 @@ int main(int argc, char** argv) try {
   const Args args = parse(argc, argv);
 
   // the default leg and its six muscles
-  sinew::Skeleton<S> leg = sinew::model::leg_skeleton<S>();
-  sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
-  muscles.set_surfaces(sinew::model::knee_muscle_surfaces<S>(leg));
-  sinew::ShapeMatchingSkin<S> fat(sinew::model::leg_fat<S>(leg));
+  sinew::model::KneeModel<S> model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
   options.check_interval = 10;  // energy and NaN checks every 10 steps (2 ms)
-  KneeScene scene(leg, options, muscles, fat);
+  KneeScene scene(model.skeleton, options, model.muscles, model.fat);
 
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);

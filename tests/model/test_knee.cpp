@@ -11,13 +11,11 @@ using S = double;
 }
 
 TEST_CASE("knee model: at 120 degrees the quadriceps stay outside the femur", "[model]") {
-  auto leg = sinew::model::leg_skeleton<S>();
-  sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
-  muscles.set_surfaces(sinew::model::knee_muscle_surfaces<S>(leg));
+  auto model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> o;
   o.dt = 2e-4;
   sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial, sinew::SpringMuscle<S>> scene(
-      leg, o, muscles);
+      model.skeleton, o, model.muscles);
   auto& m = scene.tissue<0>();
   m.set_activation(0, 0.85);
   m.set_activation(1, 0.85);
@@ -41,15 +39,13 @@ TEST_CASE("knee model: at 120 degrees the quadriceps stay outside the femur", "[
 }
 
 TEST_CASE("knee model: a short flexion with the fat keeps muscle volumes and the fat out of the muscles", "[model]") {
-  auto leg = sinew::model::leg_skeleton<S>();
-  sinew::SpringMuscle<S> muscles(sinew::model::knee_muscles<S>(leg));
-  muscles.set_surfaces(sinew::model::knee_muscle_surfaces<S>(leg));
+  auto model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> o;
   o.dt = 2e-4;
   o.check_interval = 10;
   sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::OpenMP, sinew::SpringMuscle<S>,
                sinew::ShapeMatchingSkin<S>>
-      scene(leg, o, muscles, sinew::ShapeMatchingSkin<S>(sinew::model::leg_fat<S>(leg)));
+      scene(model.skeleton, o, model.muscles, model.fat);
   auto& m = scene.tissue<0>();
   m.set_activation(0, 0.7);
   m.set_activation(1, 0.7);

@@ -266,4 +266,22 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}) {
   return s;
 }
 
+/// Everything the knee scene is built from: the leg, its six muscles with surfaces, and the fat.
+template <class S>
+struct KneeModel {
+  Skeleton<S> skeleton;
+  SpringMuscle<S> muscles;
+  ShapeMatchingSkin<S> fat;
+};
+
+/// The default knee model: leg_skeleton, knee_muscles with knee_muscle_surfaces, and leg_fat.
+template <class S>
+KneeModel<S> knee_model(const LegOptions<S>& leg = {}, const FatOptions<S>& fat = {}) {
+  Skeleton<S> sk = leg_skeleton<S>(leg);
+  SpringMuscle<S> muscles(knee_muscles<S>(sk));
+  muscles.set_surfaces(knee_muscle_surfaces<S>(sk));
+  ShapeMatchingSkin<S> skin(leg_fat<S>(sk, fat));
+  return {std::move(sk), std::move(muscles), std::move(skin)};
+}
+
 }  // namespace sinew::model
