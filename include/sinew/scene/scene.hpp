@@ -407,7 +407,7 @@ class BasicScene {
     return r;
   }
 
-  /// The point with the largest speed, or the fastest joint if no tissue has points.
+  /// The point with the largest speed, or the fastest joint if the scene has no points.
   std::pair<std::string, index> fastest_point() const {
     index best = -1;
     S best_speed = -1;
@@ -418,10 +418,12 @@ class BasicScene {
         if (sp > best_speed) best_speed = sp, best = offset_[k] + p;
       }
     });
-    for (index d = 0; d < skeleton_.dof_count(); ++d) {
-      const S sp = joints_v()[d] * joints_v()[d];
-      if (best < 0 || (tissue_count == 0 && sp > best_speed)) best_speed = sp, best = joint_offset_ + d;
-    }
+    // a scene without tissue points names its fastest joint
+    if (best < 0)
+      for (index d = 0; d < skeleton_.dof_count(); ++d) {
+        const S sp = joints_v()[d] * joints_v()[d];
+        if (sp > best_speed) best_speed = sp, best = joint_offset_ + d;
+      }
     return best < 0 ? std::pair<std::string, index>{"scene", -1} : locate(best);
   }
 
