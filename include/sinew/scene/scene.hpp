@@ -375,7 +375,7 @@ class BasicScene {
                      "energy rose " + std::to_string(double(excess)) +
                          " J above the start plus the active work (bound " +
                          std::to_string(double(options_.energy_tolerance * energy_scale_)) +
-                         " J); fastest element named; reduce dt (see suggest_dt in docs/model.md)");
+                         " J); fastest element named; reduce dt below 2/omega of the stiffest spring (docs/model.md)");
     }
   }
 
