@@ -91,13 +91,15 @@ struct ClosestPointProjection {
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
         const S* inv = t.inverse_mass().data();
+        bool moved = false;
         for (index m = 0; m < t.muscle_count(); ++m) {
           const S clearance = t.rest_radius(m);
           for (index i = t.first_point(m); i <= t.first_point(m) + t.muscle(m).segments; ++i)
             if (inv[i] != 0)
-              for (const auto& c : capsules) project_out_of_capsule(c, c.radius + clearance, x, v, i);
+              for (const auto& c : capsules) moved = project_out_of_capsule(c, c.radius + clearance, x, v, i) || moved;
         }
-        t.after_step(poses.data(), Points<const S>(x));
+        // the scene rebuilt the surfaces after the step; again only if an axis point moved
+        if (moved) t.after_step(poses.data(), Points<const S>(x));
         if (const auto* surf = t.surface()) {
           for (index m = 0; m < surf->muscle_count(); ++m) {
             const index f = surf->chain(m).first, n = surf->chain(m).segments + 1;
@@ -214,18 +216,20 @@ struct ClosestPointProjection {
     return true;
   }
 
+  /// Moves point i out of the capsule to `clearance` from its axis; returns whether it moved.
   template <class S>
-  void project_out_of_capsule(const detail::CapsuleView<S>& cap, S clearance, Points<S> x, Points<S> v, index i) const {
+  bool project_out_of_capsule(const detail::CapsuleView<S>& cap, S clearance, Points<S> x, Points<S> v, index i) const {
     using vec3 = Eigen::Matrix<S, 3, 1>;
     const vec3 p = x.get(i);
     const vec3 c = geometry::closest_on_segment<S>(p, cap.a, cap.b);
     const vec3 d = p - c;
     const S dist = d.norm();
-    if (dist >= clearance) return;
+    if (dist >= clearance) return false;
     // on the capsule's axis any direction normal to it is closest: take one
     const vec3 n = dist > 0 ? vec3(d / dist) : vec3((cap.b - cap.a).unitOrthogonal());
     const vec3 target = c + n * (clearance + S(offset));
     place(x, v, i, target, n, cap.pose->point_velocity(target));
+    return true;
   }
 
   /// Moves point i to `target` and removes the inward part of its velocity relative to `vs`.
