@@ -2,7 +2,7 @@ find_package(benchmark REQUIRED)
 
 # one binary per layer; benchmarks/ mirrors include/sinew/
 foreach(src IN ITEMS exec/bench_exec.cpp kernels/bench_spring.cpp integrate/bench_update.cpp tissue/bench_tissue.cpp
-                    scene/bench_scene.cpp)
+                    collide/bench_collide.cpp scene/bench_scene.cpp)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE sinew::sinew sinew_warnings benchmark::benchmark)

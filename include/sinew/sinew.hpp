@@ -2,6 +2,7 @@
 #pragma once
 
 #include "sinew/collide/closest_point.hpp"
+#include "sinew/collide/full.hpp"
 #include "sinew/collide/none.hpp"
 #include "sinew/core/config.hpp"
 #include "sinew/core/error.hpp"

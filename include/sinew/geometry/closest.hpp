@@ -53,6 +53,26 @@ SINEW_HD inline S solid_angle_fraction(const vec3<S>& p, const vec3<S>& a, const
   return atan2(num, den) / S(2 * M_PI);
 }
 
+/// First crossing of the segment p0 -> p1 with triangle (a, b, c), entering against its normal
+/// (b - a) x (c - a): the parameter t in [0, 1] of the crossing, or -1 where there is none (a
+/// segment parallel to the plane, leaving, or missing). Source: T. Moeller & B. Trumbore, "Fast,
+/// minimum storage ray/triangle intersection", J. Graphics Tools 2 (1997).
+template <class S>
+SINEW_HD inline S entering_crossing(const vec3<S>& p0, const vec3<S>& p1, const vec3<S>& a, const vec3<S>& b,
+                                    const vec3<S>& c) {
+  const vec3<S> e1 = b - a, e2 = c - a, d = p1 - p0;
+  const vec3<S> n = e1.cross(e2);
+  const S det = -d.dot(n);  // > 0 when the segment enters (moves against the normal)
+  if (!(det > 0)) return S(-1);
+  const vec3<S> ap = p0 - a;
+  const S t = ap.dot(n) / det;
+  if (t < 0 || t > 1) return S(-1);
+  const vec3<S> q = ap.cross(d);
+  const S u = e2.dot(q) / det, v = -e1.dot(q) / det;
+  if (u < 0 || v < 0 || u + v > 1) return S(-1);
+  return t;
+}
+
 /// Closest point to p on the segment [a, b].
 template <class S>
 SINEW_HD inline vec3<S> closest_on_segment(const vec3<S>& p, const vec3<S>& a, const vec3<S>& b) {

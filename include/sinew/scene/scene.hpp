@@ -181,6 +181,7 @@ class BasicScene {
   /// Advances the scene by one step of dt. Throws Unstable if the checked state is not finite
   /// or its energy rose beyond the bound.
   void step() {
+    if constexpr (collision_stateful) collision_.begin_step(*this, collision_state_);
     integrator_.step(*this, exec_, time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
     // derived geometry (muscle surfaces) follows the new state, then the collision rule
@@ -196,10 +197,10 @@ class BasicScene {
       // measured on the checked steps (on the others it counts towards the tolerance)
       if (options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0) {
         const S before = energy().total();
-        collision_.resolve(*this);
+        resolve_collisions();
         constraint_work_ += energy().total() - before;
       } else {
-        collision_.resolve(*this);
+        resolve_collisions();
       }
     }
     time_ += options_.dt;
@@ -236,6 +237,8 @@ class BasicScene {
   const std::vector<Pose<S>>& current_poses() const { return current_poses_; }
 
   const Skeleton<S>& skeleton() const { return skeleton_; }
+  /// What a stateful collision rule keeps between steps (its contacts; see FullCollision).
+  const typename detail::collision_state<Collision, S>::type& collision_state() const { return collision_state_; }
   template <std::size_t I>
   auto& tissue() {
     return std::get<I>(tissues_);
@@ -369,12 +372,15 @@ class BasicScene {
     active_work_ += S(0.5) * (power_ + p) * options_.dt * S(options_.check_interval);
     power_ = p;
     const S excess = (e.total() - energy0_.total()) - active_work_ - constraint_work_;
-    if (excess > options_.energy_tolerance * energy_scale_) {
+    // the integrator's error grows with the energy in play: the scale, plus what the
+    // actuators and the collision rule have put in
+    using std::abs;
+    const S bound = options_.energy_tolerance * (energy_scale_ + abs(active_work_) + abs(constraint_work_));
+    if (excess > bound) {
       const auto [where, element] = fastest_point();
       throw Unstable(steps_, where, element,
                      "energy rose " + std::to_string(double(excess)) +
-                         " J above the start plus the active work (bound " +
-                         std::to_string(double(options_.energy_tolerance * energy_scale_)) +
+                         " J above the start plus the active work (bound " + std::to_string(double(bound)) +
                          " J); fastest element named; reduce dt below 2/omega of the stiffest spring (docs/model.md)");
     }
   }
@@ -431,7 +437,16 @@ class BasicScene {
   std::tuple<Tissues...> tissues_;
   SceneOptions<S> options_;
   Integrator integrator_;
+  static constexpr bool collision_stateful = detail::collision_state<Collision, S>::stateful;
+  void resolve_collisions() {
+    if constexpr (collision_stateful)
+      collision_.resolve(*this, collision_state_);
+    else
+      collision_.resolve(*this);
+  }
+
   Collision collision_;
+  typename detail::collision_state<Collision, S>::type collision_state_;
   Exec exec_;
   // flat state: [tissue 0: x | y | z] ... [joint angles]; velocities mirror it
   std::vector<S> q_, v_, scratch_;

@@ -1,0 +1,119 @@
+// Closest-point projection against full collision on the same scene (issue 3): the paper's
+// claim is that projection is the faster rule. ns per fat point per pass.
+#include <cmath>
+#include <vector>
+
+#include <sinew/sinew.hpp>
+
+#include "../support.hpp"
+
+namespace {
+
+using S = double;
+
+/// m x m parallel muscles along x (2 cm round surfaces, 16 vertices a ring, 8 segments, 6 cm
+/// apart) through a fat box lattice of about `points` points that fills their bundle.
+struct Bundle {
+  sinew::SpringMuscle<S> muscles;
+  sinew::ShapeMatchingSkin<S> fat;
+};
+
+Bundle bundle(int points) {
+  const int m = std::max(1, int(std::lround(std::cbrt(points / 1000.0))));
+  std::vector<sinew::MuscleSpec<S>> specs;
+  const S pitch = 0.06, half = 0.1;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) {
+      sinew::MuscleSpec<S> s;
+      s.name = "m" + std::to_string(i * m + j);
+      s.origin = {0, {-half, pitch * i, pitch * j}};
+      s.insertion = {0, {half, pitch * i, pitch * j}};
+      s.segments = 8;
+      s.mass = 0.1;
+      s.stiffness = 1000;
+      specs.push_back(s);
+    }
+  sinew::SpringMuscle<S> muscles(specs);
+  sinew::SurfaceSpec<S> surf;
+  surf.ring_vertices = 16;
+  surf.radius_a = surf.radius_b = 0.02;
+  surf.reference = {0, 1, 0};
+  muscles.set_surfaces(std::vector<sinew::SurfaceSpec<S>>(specs.size(), surf));
+  // the lattice spans x in [-half, half] and the bundle's cross-section, at the spacing that
+  // gives about `points` points
+  const S side = pitch * m, h = std::cbrt(2 * half * side * side / points);
+  const int nx = std::max(2, int(std::lround(2 * half / h)) + 1), ny = std::max(2, int(std::lround(side / h)) + 1);
+  return {std::move(muscles),
+          sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(nx, ny, ny, 2 * half / (nx - 1), 10.0, 0.01, 0.001,
+                                                                   Eigen::Vector3d(-half, -pitch / 2, -pitch / 2)))};
+}
+
+using BundleScene = sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial,
+                                      sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
+
+/// One pass of the rule over a scene whose fat points have moved by a small random step since
+/// the last pass (the state is restored before each pass, outside the timing).
+template <class Rule>
+void BM_CollisionPass(benchmark::State& state) {
+  Bundle b = bundle(int(state.range(0)));
+  sinew::SceneOptions<S> o;
+  o.gravity.setZero();
+  BundleScene scene(sinew::Skeleton<S>{}, o, b.muscles, b.fat);
+  const Rule rule{};
+  // a resolved start, then 1 mm steps (a fat point at 5 m/s over 0.2 ms)
+  typename sinew::detail::collision_state<Rule, S>::type st;
+  auto resolve = [&] {
+    if constexpr (sinew::detail::collision_state<Rule, S>::stateful)
+      rule.resolve(scene, st);
+    else
+      rule.resolve(scene);
+  };
+  auto begin = [&] {
+    if constexpr (sinew::detail::collision_state<Rule, S>::stateful) rule.begin_step(scene, st);
+  };
+  begin();
+  resolve();
+  const auto s = scene.state();
+  const std::vector<S> rest(s.q, s.q + s.n);
+  const std::vector<S> jitter = sinew::bench::random_vector<S>(std::size_t(s.n), -1e-3, 1e-3, 3);
+  const sinew::index first_fat = 3 * scene.tissue<0>().point_count(), fat = scene.tissue<1>().point_count();
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::copy(rest.begin(), rest.end(), s.q);
+    begin();
+    for (sinew::index i = first_fat; i < first_fat + 3 * fat; ++i) s.q[i] += jitter[std::size_t(i)];
+    state.ResumeTiming();
+    resolve();
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(fat));
+  state.counters["points"] = double(fat);
+  state.counters["muscles"] = double(scene.tissue<0>().muscle_count());
+}
+
+/// The knee example's scene stepped with each rule.
+template <class Rule>
+void BM_KneeWithRule(benchmark::State& state) {
+  auto model = sinew::model::knee_model<S>();
+  sinew::SceneOptions<S> o;
+  o.dt = 2e-4;
+  o.check_interval = 10;
+  sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+      scene(model.skeleton, o, model.muscles, model.fat);
+  scene.template tissue<0>().set_activation(0, 0.5);
+  scene.template tissue<0>().set_activation(1, 0.5);
+  for (int k = 0; k < 500; ++k) scene.step();  // into the flexion
+  for (auto _ : state) scene.step();
+  state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::ClosestPointProjection)
+    ->RangeMultiplier(10)
+    ->Range(1000, 1000000)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::FullCollision)->RangeMultiplier(10)->Range(1000, 1000000)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeWithRule, sinew::ClosestPointProjection)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeWithRule, sinew::FullCollision)->UseRealTime();
+BENCHMARK_MAIN();

@@ -1,0 +1,228 @@
+// What the collision rules share: the bones' capsules and the muscles' closed surfaces at the
+// end of a step, the inside test, closest points, and the projection of a point out of them.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sinew/core/view.hpp"
+#include "sinew/geometry/closest.hpp"
+#include "sinew/skeleton/skeleton.hpp"
+
+namespace sinew {
+
+/// Winding number of point p with respect to triangles [first, last) of a closed outward mesh:
+/// about 1 inside, 0 outside.
+template <class S>
+S winding_number(const Eigen::Matrix<S, 3, 1>& p, Points<const S> v, const std::array<index, 3>* tris, index first,
+                 index last) {
+  S w = 0;
+  for (index t = first; t < last; ++t)
+    w += geometry::solid_angle_fraction<S>(p, v.get(tris[t][0]), v.get(tris[t][1]), v.get(tris[t][2]));
+  return w;
+}
+
+namespace detail {
+
+template <class T, class = void>
+struct has_surface : std::false_type {};
+template <class T>
+struct has_surface<T, std::void_t<decltype(std::declval<const T&>().surface())>> : std::true_type {};
+
+template <class T, class = void>
+struct is_fat : std::false_type {};
+template <class T>
+struct is_fat<T, std::enable_if_t<T::collides_with_muscles>> : std::true_type {};
+
+/// A closed triangle mesh with its bounds, and the velocity of the axis it surrounds.
+template <class S>
+struct MeshView {
+  Points<const S> vertices;
+  const std::array<index, 3>* triangles;
+  index first_triangle, last_triangle;
+  Eigen::Matrix<S, 3, 1> lo, hi;
+  Points<const S> axis, axis_velocity;  ///< the muscle's axis points (for the surface velocity)
+  /// Bounds of each slab between two neighbouring rings: a point in none of them is outside.
+  std::vector<std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>>> slabs;
+  index first_vertex = 0, last_vertex = 0;  ///< this muscle's vertices in `vertices`
+  index first_axis_point = 0;               ///< its axis points in its tissue's state
+  index ring_vertices = 0;
+
+  /// The velocity of the surface near p: that of the nearest axis point.
+  Eigen::Matrix<S, 3, 1> velocity_near(const Eigen::Matrix<S, 3, 1>& p) const {
+    index near = 0;
+    S nd = S(1e30);
+    for (index k = 0; k < axis.size; ++k) {
+      const S d = (axis.get(k) - p).squaredNorm();
+      if (d < nd) nd = d, near = k;
+    }
+    return axis_velocity.get(near);
+  }
+};
+
+/// A bone capsule in world coordinates with the bone's pose (for its surface velocity).
+template <class S>
+struct CapsuleView {
+  Eigen::Matrix<S, 3, 1> a, b;
+  S radius;
+  const Pose<S>* pose;
+};
+
+/// The bones' capsules at the scene's current poses.
+template <class Scene>
+std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scene) {
+  using S = typename Scene::scalar;
+  std::vector<CapsuleView<S>> capsules;
+  const auto& poses = scene.current_poses();
+  for (index b = 0; b < scene.skeleton().bone_count(); ++b) {
+    const BoneSpec<S>& bone = scene.skeleton().bone(b);
+    if (bone.capsule_radius > 0)
+      capsules.push_back(
+          {poses[b].point(bone.capsule_a), poses[b].point(bone.capsule_b), bone.capsule_radius, &poses[b]});
+  }
+  return capsules;
+}
+
+/// Appends the closed surfaces of a muscle tissue `t` (axis positions x, velocities v) to meshes.
+template <class T, class S>
+void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector<MeshView<S>>& meshes) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const auto* surf = t.surface();
+  if (surf == nullptr) return;
+  for (index m = 0; m < surf->muscle_count(); ++m) {
+    const index f = surf->chain(m).first, n = surf->chain(m).segments + 1;
+    MeshView<S> mv{surf->vertices(),
+                   surf->triangles().data(),
+                   surf->first_triangle(m),
+                   surf->first_triangle(m + 1),
+                   vec3::Constant(S(1e30)),
+                   vec3::Constant(S(-1e30)),
+                   x.sub(f, n),
+                   v.sub(f, n),
+                   {}};
+    mv.first_vertex = surf->first_vertex(m);
+    mv.last_vertex = surf->first_vertex(m + 1);
+    mv.first_axis_point = f;
+    mv.ring_vertices = surf->ring_vertices(m);
+    for (index k = mv.first_vertex; k < mv.last_vertex; ++k) {
+      mv.lo = mv.lo.cwiseMin(surf->vertices().get(k));
+      mv.hi = mv.hi.cwiseMax(surf->vertices().get(k));
+    }
+    const index K = mv.ring_vertices, v0 = mv.first_vertex;
+    for (index r = 0; r + 1 < n; ++r) {
+      vec3 lo = vec3::Constant(S(1e30)), hi = vec3::Constant(S(-1e30));
+      for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
+        lo = lo.cwiseMin(surf->vertices().get(k));
+        hi = hi.cwiseMax(surf->vertices().get(k));
+      }
+      mv.slabs.push_back({lo, hi});
+    }
+    meshes.push_back(std::move(mv));
+  }
+}
+
+/// Whether p lies inside mesh: in its bounds, in one of its slabs, and of winding number 1.
+template <class S>
+bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
+  auto in = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+  };
+  if (!in(mesh.lo, mesh.hi)) return false;
+  if (std::none_of(mesh.slabs.begin(), mesh.slabs.end(), [&](const auto& b) { return in(b.first, b.second); }))
+    return false;
+  return winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle, mesh.last_triangle) >= S(0.5);
+}
+
+/// Closest point to p on the surface of mesh, and the outward normal of its triangle.
+template <class S>
+std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>> closest_on_mesh(const MeshView<S>& mesh,
+                                                                          const Eigen::Matrix<S, 3, 1>& p) {
+  S best = S(1e30);
+  Eigen::Matrix<S, 3, 1> c = p, n = Eigen::Matrix<S, 3, 1>::Zero();
+  for (index t = mesh.first_triangle; t < mesh.last_triangle; ++t) {
+    const auto& tri = mesh.triangles[t];
+    const Eigen::Matrix<S, 3, 1> a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]),
+                                 d = mesh.vertices.get(tri[2]);
+    const Eigen::Matrix<S, 3, 1> q = geometry::closest_on_triangle<S>(p, a, b, d);
+    const S dist = (q - p).squaredNorm();
+    if (dist < best) best = dist, c = q, n = (b - a).cross(d - a);
+  }
+  return {c, n.normalized()};
+}
+
+/// Removes the inward part (against n) of point i's velocity relative to a surface moving at vs.
+template <class S>
+void stop_inward(Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& n, const Eigen::Matrix<S, 3, 1>& vs) {
+  const Eigen::Matrix<S, 3, 1> vi = v.get(i);
+  const S vn = (vi - vs).dot(n);
+  if (vn < 0) v.set(i, Eigen::Matrix<S, 3, 1>(vi - vn * n));
+}
+
+/// Moves point i to `target` and removes the inward part of its velocity relative to `vs`.
+template <class S>
+void place(Points<S> x, Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& target, const Eigen::Matrix<S, 3, 1>& n,
+           const Eigen::Matrix<S, 3, 1>& vs) {
+  x.set(i, target);
+  stop_inward(v, i, n, vs);
+}
+
+/// A point inside one or more muscles moves to the nearest point of the surface of their
+/// union, `offset` beyond it: the nearest of each containing muscle's closest points that no
+/// other muscle contains (muscles may overlap, and a point pushed out of one must not land in
+/// another). Returns the muscle it left, or nullptr where it was in none.
+template <class S>
+const MeshView<S>* project_out_of_meshes(const std::vector<MeshView<S>>& meshes, S offset, Points<S> x, Points<S> v,
+                                         index i) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const vec3 p = x.get(i);
+  bool any = false;
+  for (const auto& mesh : meshes) any = any || inside(mesh, p);
+  if (!any) return nullptr;
+  // the best candidate outside every other muscle, else the best of all
+  struct Candidate {
+    S depth = S(1e30);
+    vec3 target, normal;
+    const MeshView<S>* owner = nullptr;
+  } free_best, any_best;
+  for (const auto& mesh : meshes) {
+    if (!inside(mesh, p)) continue;
+    // the face normal, not (c - p) / depth, which has no direction for a point on the surface
+    const auto [c, n] = closest_on_mesh(mesh, p);
+    const S depth = (c - p).norm();
+    const vec3 out = c + n * offset;
+    bool free = true;
+    for (const auto& other : meshes) free = free && (&other == &mesh || !inside(other, out));
+    if (depth < any_best.depth) any_best = {depth, out, n, &mesh};
+    if (free && depth < free_best.depth) free_best = {depth, out, n, &mesh};
+  }
+  const Candidate& chosen = free_best.owner != nullptr ? free_best : any_best;
+  if (chosen.owner == nullptr || (chosen.target - p).norm() == 0) return nullptr;
+  place(x, v, i, chosen.target, chosen.normal, chosen.owner->velocity_near(chosen.target));
+  return chosen.owner;
+}
+
+/// Moves point i out of the capsule to `clearance` (+ offset) from its axis; returns whether
+/// it moved.
+template <class S>
+bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Points<S> x, Points<S> v, index i) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const vec3 p = x.get(i);
+  const vec3 c = geometry::closest_on_segment<S>(p, cap.a, cap.b);
+  const vec3 d = p - c;
+  const S dist = d.norm();
+  if (dist >= clearance) return false;
+  // on the capsule's axis any direction normal to it is closest: take one
+  const vec3 n = dist > 0 ? vec3(d / dist) : vec3((cap.b - cap.a).unitOrthogonal());
+  const vec3 target = c + n * (clearance + offset);
+  place(x, v, i, target, n, cap.pose->point_velocity(target));
+  return true;
+}
+
+}  // namespace detail
+}  // namespace sinew
