@@ -1,5 +1,5 @@
 // Compile-time configuration shared by every layer: the host/device marker, the index type and
-// the restrict qualifier.
+// the restrict qualifier and the inlining of kernels.
 #pragma once
 
 #include <cstddef>
@@ -9,6 +9,26 @@
 #define SINEW_HD __host__ __device__
 #else
 #define SINEW_HD
+#endif
+
+/// Forces a kernel's body inline into the execution policy's loop, so that the loop over elements
+/// vectorises (GCC does not inline a large body into an `omp simd` loop on its own).
+#if defined(__CUDACC__)
+#define SINEW_INLINE __forceinline__
+#elif defined(__GNUC__) || defined(__clang__)
+#define SINEW_INLINE inline __attribute__((always_inline))
+#else
+#define SINEW_INLINE inline
+#endif
+
+/// Unrolls the next loop of constant trip count completely (a loop over an element's corners),
+/// which GCC needs before it vectorises the loop around it.
+#if defined(__CUDACC__) || defined(__clang__)
+#define SINEW_UNROLL _Pragma("unroll")
+#elif defined(__GNUC__)
+#define SINEW_UNROLL _Pragma("GCC unroll 16")
+#else
+#define SINEW_UNROLL
 #endif
 
 #if defined(__GNUC__) || defined(__clang__) || defined(__CUDACC__)

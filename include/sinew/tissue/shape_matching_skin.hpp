@@ -2,6 +2,7 @@
 // rest shapes by shape matching, with a stiffness per element (a Tissue model).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -77,9 +78,11 @@ class ShapeMatchingSkin {
                  std::to_string(np);
         });
     }
-    // rest offsets from each element's rest centroid; a flat element has no rotation to fit
+    // rest offsets from each element's rest centroid, slot-major (slot l of element e at
+    // l * ne + e); a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
-    rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns), gx_.resize(ns), gy_.resize(ns), gz_.resize(ns);
+    rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns);
+    px_.assign(ns + 1, 0), py_.assign(ns + 1, 0), pz_.assign(ns + 1, 0);  // the last is the zero slot
     for (index e = 0; e < ne; ++e) {
       const auto& el = spec_.elements[static_cast<std::size_t>(e)];
       vec3 c = vec3::Zero();
@@ -87,7 +90,7 @@ class ShapeMatchingSkin {
       c /= S(nv);
       Eigen::Matrix<S, 3, 3> Aqq = Eigen::Matrix<S, 3, 3>::Zero();
       for (int l = 0; l < nv; ++l) {
-        const auto k = static_cast<std::size_t>(nv * e + l);
+        const auto k = static_cast<std::size_t>(l * ne + e);
         const vec3 r = spec_.points[static_cast<std::size_t>(el[l])] - c;
         rx_[k] = r(0), ry_[k] = r(1), rz_[k] = r(2);
         verts_[k] = el[l];
@@ -96,17 +99,29 @@ class ShapeMatchingSkin {
       detail::require_lazy(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
                            [&] { return who + "element " + std::to_string(e) + " is flat or collapsed at rest"; });
     }
-    // the per-point list of (element, vertex) slots, in element order (a CSR gather list)
-    start_.assign(static_cast<std::size_t>(np + 1), 0);
-    for (index s : verts_) ++start_[static_cast<std::size_t>(s + 1)];
-    for (index i = 0; i < np; ++i) start_[i + 1] += start_[i];
-    slot_.resize(ns);
-    std::vector<index> fill(start_.begin(), start_.end() - 1);
-    for (index s = 0; s < static_cast<index>(ns); ++s) slot_[static_cast<std::size_t>(fill[verts_[s]]++)] = s;
-    // element state: rotations (identity), centroids, mean velocities
+    // each point's slots, padded with the zero slot to the largest count (a slot-major gather
+    // list: entry j of point i at j * np + i), and its sums of stiffness and damping
+    std::vector<std::vector<index>> of_point(static_cast<std::size_t>(np));
+    for (index k = 0; k < static_cast<index>(ns); ++k) of_point[static_cast<std::size_t>(verts_[k])].push_back(k);
+    entries_ = 0;
+    for (const auto& list : of_point) entries_ = std::max(entries_, static_cast<int>(list.size()));
+    slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np), static_cast<index>(ns));
+    k_sum_.assign(static_cast<std::size_t>(np), 0), d_sum_.assign(static_cast<std::size_t>(np), 0);
+    share_.assign(static_cast<std::size_t>(np), 0), weight_.assign(ns, 0);
+    for (index i = 0; i < np; ++i) {
+      const auto& list = of_point[static_cast<std::size_t>(i)];
+      for (std::size_t j = 0; j < list.size(); ++j) {
+        const index k = list[j], e = k % ne;
+        slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] = k;
+        k_sum_[i] += spec_.stiffness[e], d_sum_[i] += spec_.damping[e];
+        weight_[k] = S(1) / S(list.size());
+      }
+      if (!list.empty()) share_[i] = S(1) / S(list.size());
+    }
+    // element state: rotations (identity), centroids
     const auto ue = static_cast<std::size_t>(ne);
     qw_.assign(ue, S(1)), qx_.assign(ue, S(0)), qy_.assign(ue, S(0)), qz_.assign(ue, S(0));
-    cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0), mvx_.assign(ue, 0), mvy_.assign(ue, 0), mvz_.assign(ue, 0);
+    cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0);
     rest_volume_.resize(ue);
     for (index e = 0; e < ne; ++e) {
       std::array<vec3, 8> c;
@@ -152,28 +167,46 @@ class ShapeMatchingSkin {
   /// Fits every element, then gathers each point's goal force.
   template <class Exec>
   void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    for_each(exec, element_count(), fit_kernel(x, v));
-    for_each(exec, point_count(), goal_kernel(x, v, a, g));
+    // the common counts as constants, so that both loops vectorise
+    const kernels::ElementFit<S> fit = fit_kernel(x, v);
+    switch (spec_.iterations) {
+      case 1:
+        for_each(exec, element_count(), kernels::ElementFit<S, 1>{fit});
+        break;
+      case 2:
+        for_each(exec, element_count(), kernels::ElementFit<S, 2>{fit});
+        break;
+      case 3:
+        for_each(exec, element_count(), kernels::ElementFit<S, 3>{fit});
+        break;
+      default:
+        for_each(exec, element_count(), fit);
+    }
+    const kernels::PointGoalAccel<S> gather = goal_kernel(x, v, a, g);
+    if (entries_ == 8)
+      for_each(exec, point_count(), kernels::PointGoalAccel<S, 8>{gather});
+    else
+      for_each(exec, point_count(), gather);
   }
 
   kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
     kernels::ElementFit<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
+    k.elements = element_count();
     k.verts = verts_.data(), k.rx = rx_.data(), k.ry = ry_.data(), k.rz = rz_.data();
+    k.k = spec_.stiffness.data(), k.damping = spec_.damping.data();
     k.qw = qw_.data(), k.qx = qx_.data(), k.qy = qy_.data(), k.qz = qz_.data();
     k.cx = cx_.data(), k.cy = cy_.data(), k.cz = cz_.data();
-    k.mvx = mvx_.data(), k.mvy = mvy_.data(), k.mvz = mvz_.data();
-    k.goal_x = gx_.data(), k.goal_y = gy_.data(), k.goal_z = gz_.data();
+    k.pull_x = px_.data(), k.pull_y = py_.data(), k.pull_z = pz_.data();
     k.iterations = spec_.iterations;
     return k;
   }
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
     kernels::PointGoalAccel<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
-    k.start = start_.data(), k.slot = slot_.data();
-    k.goal_x = gx_.data(), k.goal_y = gy_.data(), k.goal_z = gz_.data();
-    k.mvx = mvx_.data(), k.mvy = mvy_.data(), k.mvz = mvz_.data();
-    k.k = spec_.stiffness.data(), k.damping = spec_.damping.data(), k.inv_mass = inv_mass_.data();
+    k.points = point_count(), k.entries = entries_, k.slot = slot_.data();
+    k.pull_x = px_.data(), k.pull_y = py_.data(), k.pull_z = pz_.data();
+    k.k_sum = k_sum_.data(), k.d_sum = d_sum_.data(), k.share = share_.data(), k.inv_mass = inv_mass_.data();
     k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
     return k;
   }
@@ -197,28 +230,33 @@ class ShapeMatchingSkin {
   /// the minimiser, so a rotation one step old changes the energy only to second order.
   template <class Exec>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    kernels::ElementFit<S> centroids = fit_kernel(x, v);
-    centroids.iterations = 0;
-    for_each(exec, element_count(), centroids);
     const S* m = spec_.mass.data();
     const S* inv = inv_mass_.data();
-    const index* start = start_.data();
-    const index* slot = slot_.data();
-    const S *gx = gx_.data(), *gy = gy_.data(), *gz = gz_.data(), *k = spec_.stiffness.data();
-    return reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
-      TissueEnergy<S> e;
-      const vec3 xi = x.get(i);
+    TissueEnergy<S> e = reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
+      TissueEnergy<S> t;
       if (inv[i] > 0) {
-        e.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
-        e.gravity = -m[i] * g.dot(xi);
+        t.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
+        t.gravity = -m[i] * g.dot(x.get(i));
       }
-      const index b = start[i], n = start[i + 1] - b;
-      for (index j = b; j < b + n; ++j) {
-        const index s = slot[j];
-        e.elastic += S(0.5) * k[s / nv] * (vec3(gx[s], gy[s], gz[s]) - xi).squaredNorm() / S(n);
-      }
-      return e;
+      return t;
     });
+    const index ne = element_count();
+    const index* verts = verts_.data();
+    const S *rx = rx_.data(), *ry = ry_.data(), *rz = rz_.data(), *w = weight_.data(), *k = spec_.stiffness.data();
+    const S *qw = qw_.data(), *qx = qx_.data(), *qy = qy_.data(), *qz = qz_.data();
+    e.elastic = reduce(exec, ne, S(0), [=](index el) {
+      vec3 c = vec3::Zero();
+      for (int l = 0; l < nv; ++l) c += x.get(verts[l * ne + el]);
+      c /= S(nv);
+      const Eigen::Matrix<S, 3, 3> R = Eigen::Quaternion<S>(qw[el], qx[el], qy[el], qz[el]).toRotationMatrix();
+      S sum = 0;
+      for (int l = 0; l < nv; ++l) {
+        const index s = l * ne + el;
+        sum += w[s] * (c + R * vec3(rx[s], ry[s], rz[s]) - x.get(verts[s])).squaredNorm();
+      }
+      return S(0.5) * k[el] * sum;
+    });
+    return e;
   }
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
@@ -227,7 +265,7 @@ class ShapeMatchingSkin {
     for (index el = 0; el < element_count(); ++el) {
       S r2 = 0;
       for (int l = 0; l < nv; ++l) {
-        const auto k = static_cast<std::size_t>(nv * el + l);
+        const auto k = static_cast<std::size_t>(l * element_count() + el);
         r2 += rx_[k] * rx_[k] + ry_[k] * ry_[k] + rz_[k] * rz_[k];
       }
       e += spec_.stiffness[static_cast<std::size_t>(el)] * r2;
@@ -264,15 +302,17 @@ class ShapeMatchingSkin {
 
  private:
   SkinSpec<S> spec_;
-  // per element slot (8 per element): point index and rest offset
+  // per slot (8 per element, slot-major): point index, rest offset and the gather weight 1/|E_i|
   std::vector<index> verts_;
-  std::vector<S> rx_, ry_, rz_;
-  // per point: its slots [start_[i], start_[i + 1]) in slot_
-  std::vector<index> start_, slot_;
+  std::vector<S> rx_, ry_, rz_, weight_;
+  // per point: its slots, padded to entries_ (slot-major), and K_i, D_i, 1/|E_i|
+  int entries_ = 0;
+  std::vector<index> slot_;
+  std::vector<S> k_sum_, d_sum_, share_;
   // per element state of the last fit (written by the const accelerations: the warm start)
-  mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_, mvx_, mvy_, mvz_;
-  // per slot: the goal of the last fit
-  mutable std::vector<S> gx_, gy_, gz_;
+  mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_;
+  // per slot: the pull of the last fit, with one zero slot at the end for padding
+  mutable std::vector<S> px_, py_, pz_;
   std::vector<S> inv_mass_, rest_volume_;
   std::vector<vec3> local_;
 };
