@@ -16,8 +16,9 @@
 namespace {
 
 using S = double;
-using KneeScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::OpenMP,
-                               sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
+template <class Rule>
+using KneeScene =
+    sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
 
 struct Args {
   S duration = 3.0;    // [s]
@@ -25,6 +26,7 @@ struct Args {
   S activation = 0.7;  // peak activation of the biceps femoris
   S report = 0.1;      // table interval [s]
   std::string out = "out/knee";
+  std::string collision = "projection";  // or "full"
 };
 
 void usage() {
@@ -35,6 +37,8 @@ void usage() {
       "  --activation A   peak activation of the biceps femoris, in [0, 1] (default 0.7)\n"
       "  --report S       interval of the printed table in seconds (default 0.1)\n"
       "  --out DIR        output folder for knee_flexion.csv (default out/knee)\n"
+      "  --collision R    projection (the paper's closest-point rule, default) or full (swept\n"
+      "                   point-triangle tests, muscle-muscle and muscle-bone contact)\n"
       "  --help           this text");
 }
 
@@ -59,6 +63,10 @@ Args parse(int argc, char** argv) {
       a.report = std::stod(value());
     } else if (k == "--out") {
       a.out = value();
+    } else if (k == "--collision") {
+      a.collision = value();
+      if (a.collision != "projection" && a.collision != "full")
+        throw sinew::InvalidInput("knee_flexion: --collision takes projection or full, not '" + a.collision + "'");
     } else {
       throw sinew::InvalidInput("knee_flexion: unknown option " + k + " (see --help)");
     }
@@ -72,21 +80,19 @@ S flexor_activation(S t, S peak) {
   return peak * ramp;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) try {
-  const Args args = parse(argc, argv);
-
+/// The flexion with the collision rule Rule; returns the exit code.
+template <class Rule>
+int run(const Args& args) {
   // the default leg and its six muscles
   sinew::model::KneeModel<S> model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
   options.check_interval = 10;  // energy and NaN checks every 10 steps (2 ms)
-  KneeScene scene(model.skeleton, options, model.muscles, model.fat);
+  KneeScene<Rule> scene(model.skeleton, options, model.muscles, model.fat);
 
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
-  auto& m = scene.tissue<0>();
+  auto& m = scene.template tissue<0>();
   std::vector<sinew::index> flexors = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
 
   std::filesystem::create_directories(args.out);
@@ -103,8 +109,8 @@ int main(int argc, char** argv) try {
   sinew::index worst_inverted = 0;
   S worst_ratio = 1, worst_muscle = 0;
   auto report = [&]() {
-    const auto x = scene.positions<0>();
-    const auto v = scene.velocities<0>();
+    const auto x = scene.template positions<0>();
+    const auto v = scene.template velocities<0>();
     const S angle = scene.joint_angle(knee) * 180 / M_PI;
     const S tau = scene.muscle_torques()[static_cast<std::size_t>(knee_dof)];
     csv << scene.time() << ',' << angle << ',' << scene.joint_velocity(knee) * 180 / M_PI << ',' << tau;
@@ -138,6 +144,14 @@ int main(int argc, char** argv) try {
       "largest muscle volume change %.2f %%; table written to %s\n",
       max_angle * 180 / M_PI, worst_ratio, long(worst_inverted), 100 * worst_muscle, csv_path.c_str());
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args args = parse(argc, argv);
+  std::printf("collision rule: %s\n", args.collision.c_str());
+  return args.collision == "full" ? run<sinew::FullCollision>(args) : run<sinew::ClosestPointProjection>(args);
 } catch (const sinew::Unstable& e) {
   std::fprintf(stderr, "%s\nThe table holds the rows before the failure.\n", e.what());
   return 2;

@@ -51,10 +51,7 @@ struct ClosestPointProjection {
         const S* inv = t.inverse_mass().data();
         for (index i = 0; i < x.size; ++i) {
           if (inv[i] == 0) continue;
-          // a point pushed out of one muscle may land in an overlapping one: a few passes
-          for (int pass = 0; pass < 4 && detail::project_out_of_meshes(meshes, off, x, v, i) != nullptr; ++pass) {
-          }
-          for (const auto& c : capsules) detail::project_out_of_capsule(c, c.radius, off, x, v, i);
+          detail::fat_out(meshes, capsules, off, x, v, i);
         }
       }
     });

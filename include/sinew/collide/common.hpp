@@ -116,7 +116,8 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
     }
     const index K = mv.ring_vertices, v0 = mv.first_vertex;
     for (index r = 0; r + 1 < n; ++r) {
-      vec3 lo = vec3::Constant(S(1e30)), hi = vec3::Constant(S(-1e30));
+      // the slab's closed surface: its side and the two ring fans around its axis points
+      vec3 lo = x.get(f + r).cwiseMin(x.get(f + r + 1)), hi = x.get(f + r).cwiseMax(x.get(f + r + 1));
       for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
         lo = lo.cwiseMin(surf->vertices().get(k));
         hi = hi.cwiseMax(surf->vertices().get(k));
@@ -127,16 +128,38 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
   }
 }
 
-/// Whether p lies inside mesh: in its bounds, in one of its slabs, and of winding number 1.
+/// Winding number of p with respect to slab r of a muscle surface (the closed surface of its
+/// side between rings r and r + 1 and the fans of those rings around their axis points). The
+/// fans of neighbouring slabs cancel, so the slabs' numbers sum to the whole surface's; a slab's
+/// number is 0 outside its bounds. The side triangles are the mesh's (MuscleSurface's order:
+/// 2 K per segment, ring by ring).
+template <class S>
+S slab_winding_number(const MeshView<S>& mesh, index r, const Eigen::Matrix<S, 3, 1>& p) {
+  const index K = mesh.ring_vertices, v0 = mesh.first_vertex;
+  S w = winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle + 2 * K * r,
+                       mesh.first_triangle + 2 * K * (r + 1));
+  const Eigen::Matrix<S, 3, 1> c0 = mesh.axis.get(r), c1 = mesh.axis.get(r + 1);
+  for (index k = 0; k < K; ++k) {
+    const index a = v0 + r * K + k, b = v0 + r * K + (k + 1) % K;
+    // ring r closes the slab facing back (as the surface's first cap), ring r + 1 facing on
+    w += geometry::solid_angle_fraction<S>(p, c0, mesh.vertices.get(b), mesh.vertices.get(a));
+    w += geometry::solid_angle_fraction<S>(p, c1, mesh.vertices.get(a + K), mesh.vertices.get(b + K));
+  }
+  return w;
+}
+
+/// Whether p lies inside mesh: the sum of the winding numbers of the slabs whose bounds hold p
+/// (equal to the whole surface's winding number) is at least 1/2.
 template <class S>
 bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
   auto in = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
     return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
   };
   if (!in(mesh.lo, mesh.hi)) return false;
-  if (std::none_of(mesh.slabs.begin(), mesh.slabs.end(), [&](const auto& b) { return in(b.first, b.second); }))
-    return false;
-  return winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle, mesh.last_triangle) >= S(0.5);
+  S w = 0;
+  for (std::size_t r = 0; r < mesh.slabs.size(); ++r)
+    if (in(mesh.slabs[r].first, mesh.slabs[r].second)) w += slab_winding_number(mesh, static_cast<index>(r), p);
+  return w >= S(0.5);
 }
 
 /// Closest point to p on the surface of mesh, and the outward normal of its triangle.
@@ -222,6 +245,29 @@ bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Po
   const vec3 target = c + n * (clearance + offset);
   place(x, v, i, target, n, cap.pose->point_velocity(target));
   return true;
+}
+
+/// Fat point i out of the muscles and the bones: passes of both projections until neither moves
+/// it (a point pushed out of one muscle may land in an overlapping one, or out of a bone into a
+/// muscle), at most four; where a muscle overlaps a bone and the point is caught between them,
+/// the last pass is out of the muscles. Returns the last muscle it left, or nullptr.
+template <class S>
+const MeshView<S>* fat_out(const std::vector<MeshView<S>>& meshes, const std::vector<CapsuleView<S>>& capsules,
+                           S offset, Points<S> x, Points<S> v, index i) {
+  const MeshView<S>* owner = nullptr;
+  for (int pass = 0; pass < 4; ++pass) {
+    const MeshView<S>* left = project_out_of_meshes(meshes, offset, x, v, i);
+    if (left != nullptr) owner = left;
+    bool moved = left != nullptr;
+    for (const auto& c : capsules) moved = project_out_of_capsule(c, c.radius, offset, x, v, i) || moved;
+    if (!moved) return owner;
+  }
+  for (int pass = 0; pass < 4; ++pass) {
+    const MeshView<S>* left = project_out_of_meshes(meshes, offset, x, v, i);
+    if (left == nullptr) break;
+    owner = left;
+  }
+  return owner;
 }
 
 }  // namespace detail

@@ -114,12 +114,11 @@ struct FullCollision {
           const Eigen::Matrix<S, 3, 1> p0 =
               have_start ? Eigen::Matrix<S, 3, 1>(start[i], start[n + i], start[2 * n + i]) : x.get(i);
           const index hit = have_start ? swept_into_meshes(meshes, st, p0, x, v, i) : -1;
-          index owner = hit;
-          for (int pass = 0; pass < 4; ++pass) {
-            const detail::MeshView<S>* left = detail::project_out_of_meshes(meshes, off, x, v, i);
-            if (left == nullptr) break;
-            owner = static_cast<index>(left - meshes.data());
-          }
+          // the swept test against the bones, then what is still inside as by the projection
+          if (have_start)
+            for (const auto& c : capsules) swept_into_capsule(c, p0, x, v, i);
+          const detail::MeshView<S>* left = detail::fat_out(meshes, capsules, off, x, v, i);
+          index owner = left != nullptr ? static_cast<index>(left - meshes.data()) : hit;
           const auto g = static_cast<std::size_t>(offset_in_start + i);
           const index before = g < st.touching_before.size() ? st.touching_before[g] : -1;
           // a contact of the last step holds while the point stays near that surface
@@ -134,10 +133,6 @@ struct FullCollision {
           if (st.touching.size() <= g) st.touching.resize(g + 1, -1);
           st.touching[g] = owner;
           if (owner >= 0) st.contacts.push_back({i, owner, hit >= 0, before == owner});
-          for (const auto& c : capsules) {
-            if (have_start) swept_into_capsule(c, p0, x, v, i);
-            detail::project_out_of_capsule(c, c.radius, off, x, v, i);
-          }
         }
         offset_in_start += n;
       }

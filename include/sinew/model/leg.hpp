@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -195,9 +196,9 @@ template <class S>
 struct FatOptions {
   S top = S(-0.08);                                 ///< highest ring [m]
   S bottom = S(-0.70);                              ///< lowest ring [m]
-  S ring_spacing = S(0.02);                         ///< [m]
-  index rays = 16;                                  ///< points per ring around the leg
-  index layers = 2;                                 ///< elements through the thickness
+  S ring_spacing = S(0.01);                         ///< [m]
+  index rays = 24;                                  ///< points per ring around the leg
+  index layers = 1;                                 ///< elements through the thickness
   S thigh_inner = S(0.08), thigh_outer = S(0.095);  ///< radii around the femur [m]
   S shank_inner = S(0.05), shank_outer = S(0.062);  ///< radii around the tibia [m]
   S knee_band = S(0.08);                            ///< inner points within this of the knee stay free [m]
@@ -205,13 +206,57 @@ struct FatOptions {
   S knee_stiffness = 600;                           ///< k_e of the elements within the knee band [N/m]
   S damping_ratio = S(0.3);
   S density = 900;  ///< fat [kg/m^3]
+  /// With muscles given to leg_fat: the inner points start this far outside the outermost
+  /// muscle surface on their ray, and the fat keeps at least min_thickness [m].
+  S muscle_clearance = S(0.003);
+  S min_thickness = S(0.01);
+};
+
+/// The distance from the leg's axis (x = y = 0) at which the ray at height z and angle th
+/// leaves the last muscle surface of `muscles` (0 where it meets none), with the muscles at rest
+/// on skeleton sk.
+template <class S>
+class MuscleReach {
+ public:
+  MuscleReach(const Skeleton<S>& sk, SpringMuscle<S> muscles) : muscles_(std::move(muscles)) {
+    std::vector<Pose<S>> poses(static_cast<std::size_t>(sk.bone_count()));
+    std::vector<S> theta(static_cast<std::size_t>(sk.dof_count())), rate(theta.size(), S(0));
+    sk.initial_state(theta.data(), rate.data());
+    sk.forward(theta.data(), rate.data(), poses.data());
+    muscles_.bind(sk);
+    const auto n = static_cast<std::size_t>(muscles_.point_count());
+    x_.assign(3 * n, S(0)), v_.assign(3 * n, S(0));
+    const auto x = points_in_blocks(x_.data(), index(n)), v = points_in_blocks(v_.data(), index(n));
+    muscles_.initial_state(poses.data(), x, v);
+  }
+  S operator()(S z, S th, S far = S(0.3)) const {
+    using vec3 = Eigen::Matrix<S, 3, 1>;
+    const auto* surf = muscles_.surface();
+    if (surf == nullptr) return 0;
+    // from far outside inwards: the first crossing that enters a muscle is the outermost
+    const vec3 c(0, 0, z), out = c + far * vec3(std::cos(th), std::sin(th), 0);
+    S best = 2;
+    for (const auto& t : surf->triangles()) {
+      const S tau = geometry::entering_crossing<S>(out, c, surf->vertices().get(t[0]), surf->vertices().get(t[1]),
+                                                   surf->vertices().get(t[2]));
+      if (tau >= 0 && tau < best) best = tau;
+    }
+    return best <= 1 ? far * (1 - best) : S(0);
+  }
+
+ private:
+  SpringMuscle<S> muscles_;
+  std::vector<S> x_, v_;
 };
 
 /// The fat and skin of the leg as a lattice of rings (along the leg) x rays (around it) x
 /// layers (through the thickness), built at the rest pose of `sk` (a leg_skeleton). Inner
 /// points attach to the femur above the knee band and to the tibia below it.
+/// With `muscles` (with surfaces), each ray's inner point starts `muscle_clearance` outside the
+/// outermost muscle surface it crosses (as the paper builds the fat from the muscle borders), and
+/// the fat keeps `min_thickness`; no fat point then starts inside a muscle.
 template <class S>
-SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}) {
+SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const SpringMuscle<S>* muscles = nullptr) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   SkinSpec<S> s;
   s.name = "fat";
@@ -224,11 +269,15 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}) {
     const S t = std::clamp((knee_z + o.knee_band - z) / (2 * o.knee_band), S(0), S(1));
     return thigh + (shank - thigh) * t;
   };
+  std::optional<MuscleReach<S>> reach;
+  if (muscles != nullptr) reach.emplace(sk, *muscles);
   for (index r = 0; r < rings; ++r) {
     const S z = o.top - S(r) * o.ring_spacing;
-    const S ri = radius(z, o.thigh_inner, o.shank_inner), ro = radius(z, o.thigh_outer, o.shank_outer);
+    const S ri0 = radius(z, o.thigh_inner, o.shank_inner), ro0 = radius(z, o.thigh_outer, o.shank_outer);
     for (index k = 0; k < K; ++k) {
       const S th = S(2 * M_PI) * S(k) / S(K);
+      const S ri = reach ? std::max(ri0, (*reach)(z, th) + o.muscle_clearance) : ri0;
+      const S ro = std::max(ro0, ri + o.min_thickness);
       for (index l = 0; l <= L; ++l) {
         const S rr = ri + (ro - ri) * S(l) / S(L);
         s.points.push_back(vec3(rr * std::cos(th), rr * std::sin(th), z));
@@ -280,7 +329,7 @@ KneeModel<S> knee_model(const LegOptions<S>& leg = {}, const FatOptions<S>& fat 
   Skeleton<S> sk = leg_skeleton<S>(leg);
   SpringMuscle<S> muscles(knee_muscles<S>(sk));
   muscles.set_surfaces(knee_muscle_surfaces<S>(sk));
-  ShapeMatchingSkin<S> skin(leg_fat<S>(sk, fat));
+  ShapeMatchingSkin<S> skin(leg_fat<S>(sk, fat, &muscles));
   return {std::move(sk), std::move(muscles), std::move(skin)};
 }
 
