@@ -123,11 +123,23 @@ struct FullCollision {
           const index before = g < st.touching_before.size() ? st.touching_before[g] : -1;
           // a contact of the last step holds while the point stays near that surface
           if (owner < 0 && before >= 0 && static_cast<std::size_t>(before) < meshes.size()) {
-            const auto& mesh = meshes[static_cast<std::size_t>(before)];
-            const auto [c, nrm] = detail::closest_on_mesh(mesh, x.get(i));
-            if ((c - x.get(i)).norm() <= S(contact_distance)) {
+            // the nearest of that muscle's triangles within contact_distance, from the hash
+            using vec3 = Eigen::Matrix<S, 3, 1>;
+            const vec3 p = x.get(i), reach = vec3::Constant(S(contact_distance));
+            S best = S(contact_distance);
+            vec3 c = p, nrm = vec3::Zero();
+            candidates(meshes, st, vec3(p - reach), vec3(p + reach),
+                       [&](std::size_t m, const std::array<index, 3>& tri) {
+                         if (static_cast<index>(m) != before) return;
+                         const vec3 a = meshes[m].vertices.get(tri[0]), b = meshes[m].vertices.get(tri[1]),
+                                    d = meshes[m].vertices.get(tri[2]);
+                         const vec3 q = geometry::closest_on_triangle<S>(p, a, b, d);
+                         if ((q - p).norm() <= best)
+                           best = (q - p).norm(), c = q, nrm = (b - a).cross(d - a).normalized();
+                       });
+            if (nrm.squaredNorm() > 0) {
               owner = before;
-              detail::stop_inward(v, i, nrm, mesh.velocity_near(c));  // resting on it
+              detail::stop_inward(v, i, nrm, meshes[static_cast<std::size_t>(before)].velocity_near(c));  // resting
             }
           }
           if (st.touching.size() <= g) st.touching.resize(g + 1, -1);
@@ -268,6 +280,17 @@ struct FullCollision {
     st.hash.build(count > 0 && edges > 0 ? S(2) * edges / S(count) : S(1), lo, hi);
   }
 
+  /// Calls f(muscle, triangle) for the triangles the hash lists in the cells [lo, hi] overlaps.
+  template <class S, class F>
+  static void candidates(const std::vector<detail::MeshView<S>>& meshes, State<S>& st, const Eigen::Matrix<S, 3, 1>& lo,
+                         const Eigen::Matrix<S, 3, 1>& hi, F&& f) {
+    const std::vector<index>& first = st.first_triangle;
+    st.hash.query(lo, hi, [&](index g) {
+      const auto m = static_cast<std::size_t>(std::upper_bound(first.begin(), first.end(), g) - first.begin() - 1);
+      f(m, meshes[m].triangles[meshes[m].first_triangle + (g - first[m])]);
+    });
+  }
+
   /// A surface vertex's position at the start of the step (its end position where none is kept).
   template <class S>
   static Eigen::Matrix<S, 3, 1> start_vertex(const State<S>& st, const detail::MeshView<S>& m, index k) {
@@ -284,29 +307,27 @@ struct FullCollision {
                           const Eigen::Matrix<S, 3, 1>& p0, Points<S> x, Points<S> v, index i) const {
     using vec3 = Eigen::Matrix<S, 3, 1>;
     const vec3 p1 = x.get(i);
-    const std::vector<index>& first = st.first_triangle;
     // a point's candidates: the triangles whose swept bounds its own swept bounds overlap;
     // the triangles' own motion is in their bounds, so p0's box need not be shifted
     S best = 2;
     vec3 hit_at = p1, hit_n = vec3::Zero();
     index hit_mesh = -1;
-    st.hash.query(p0.cwiseMin(p1), p0.cwiseMax(p1), [&](index g) {
-      const auto m = static_cast<std::size_t>(std::upper_bound(first.begin(), first.end(), g) - first.begin() - 1);
-      const detail::MeshView<S>& mesh = meshes[m];
-      const auto& tri = mesh.triangles[mesh.first_triangle + (g - first[m])];
-      const vec3 a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]), c = mesh.vertices.get(tri[2]);
-      // relative to the triangle: start where p0 was as seen from the triangle's moved centroid
-      const vec3 moved = (a + b + c - start_vertex(st, mesh, tri[0]) - start_vertex(st, mesh, tri[1]) -
-                          start_vertex(st, mesh, tri[2])) /
-                         S(3);
-      const vec3 q0 = p0 + moved;
-      const S tau = geometry::entering_crossing<S>(q0, p1, a, b, c);
-      if (tau < 0 || tau >= best) return;
-      best = tau;
-      hit_at = q0 + tau * (p1 - q0);
-      hit_n = (b - a).cross(c - a).normalized();
-      hit_mesh = static_cast<index>(m);
-    });
+    candidates(meshes, st, vec3(p0.cwiseMin(p1)), vec3(p0.cwiseMax(p1)),
+               [&](std::size_t m, const std::array<index, 3>& tri) {
+                 const detail::MeshView<S>& mesh = meshes[m];
+                 const vec3 a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]), c = mesh.vertices.get(tri[2]);
+                 // relative to the triangle: start where p0 was as seen from the triangle's moved centroid
+                 const vec3 moved = (a + b + c - start_vertex(st, mesh, tri[0]) - start_vertex(st, mesh, tri[1]) -
+                                     start_vertex(st, mesh, tri[2])) /
+                                    S(3);
+                 const vec3 q0 = p0 + moved;
+                 const S tau = geometry::entering_crossing<S>(q0, p1, a, b, c);
+                 if (tau < 0 || tau >= best) return;
+                 best = tau;
+                 hit_at = q0 + tau * (p1 - q0);
+                 hit_n = (b - a).cross(c - a).normalized();
+                 hit_mesh = static_cast<index>(m);
+               });
     if (hit_mesh < 0) return -1;
     const detail::MeshView<S>& mesh = meshes[static_cast<std::size_t>(hit_mesh)];
     // from the crossing the point keeps the tangential part of the rest of its path: it ends
@@ -327,7 +348,9 @@ struct FullCollision {
       const vec3 p = p0 + s * (p1 - p0);
       return (p - geometry::closest_on_segment<S>(p, cap.a, cap.b)).norm();
     };
-    if (dist(0) < cap.radius || dist(1) < cap.radius) return;  // the discrete test takes it
+    const S d0 = dist(0);
+    if (d0 < cap.radius || dist(1) < cap.radius) return;  // the discrete test takes it
+    if (d0 - (p1 - p0).norm() >= cap.radius) return;      // the whole path is farther than the radius
     // the distance to a segment is convex along a line: find its minimum by golden section
     S lo = 0, hi = 1;
     for (int k = 0; k < 60; ++k) {
