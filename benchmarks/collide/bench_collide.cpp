@@ -48,17 +48,19 @@ Bundle bundle(int points) {
                                                                    Eigen::Vector3d(-half, -pitch / 2, -pitch / 2)))};
 }
 
-using BundleScene = sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial,
+using BundleScene = sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP,
                                       sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
 
 /// One pass of the rule over a scene whose fat points have moved by a small random step since
-/// the last pass (the state is restored before each pass, outside the timing).
+/// the last pass (the state is restored before each pass, outside the timing). Arguments:
+/// points, threads (the projection runs its points under the scene's policy; the full rule is
+/// serial).
 template <class Rule>
 void BM_CollisionPass(benchmark::State& state) {
   Bundle b = bundle(int(state.range(0)));
   sinew::SceneOptions<S> o;
   o.gravity.setZero();
-  BundleScene scene(sinew::Skeleton<S>{}, o, b.muscles, b.fat);
+  BundleScene scene(sinew::Skeleton<S>{}, o, b.muscles, b.fat, {}, {}, sinew::OpenMP{0, int(state.range(1))});
   const Rule rule{};
   // a resolved start, then 1 mm steps (a fat point at 5 m/s over 0.2 ms)
   typename sinew::detail::collision_state<Rule, S>::type st;

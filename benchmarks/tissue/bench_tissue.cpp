@@ -9,25 +9,27 @@ namespace {
 using S = double;
 
 /// A box lattice of n^3 points, one warm-started rotation iteration per evaluation.
-sinew::SkinSpec<S> box(int n) {
-  sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(n, n, n, 0.01, 100, 0.1, 0.001);
+template <class T>
+sinew::SkinSpec<T> box(int n) {
+  sinew::SkinSpec<T> s = sinew::model::box_lattice<T>(n, n, n, T(0.01), T(100), T(0.1), T(0.001));
   s.iterations = 1;
   return s;
 }
 
 /// One shape-matching evaluation (fit every element, gather every point), ns per point.
+template <class T>
 void BM_ShapeMatching(benchmark::State& state) {
-  const sinew::ShapeMatchingSkin<S> skin(box(int(state.range(0))));
+  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0))));
   const sinew::index n = skin.point_count();
-  std::vector<S> q(3 * n), v(3 * n, 0), a(3 * n);
+  std::vector<T> q(3 * n), v(3 * n, 0), a(3 * n);
   for (sinew::index i = 0; i < n; ++i) {
     const auto p = skin.spec().points[i];
-    q[i] = 1.1 * p.x(), q[n + i] = p.y() + 0.1 * p.x(), q[2 * n + i] = p.z();
+    q[i] = T(1.1) * p.x(), q[n + i] = p.y() + T(0.1) * p.x(), q[2 * n + i] = p.z();
   }
   const sinew::OpenMP exec{0, int(state.range(1))};
-  const auto x = sinew::points_in_blocks<const S>(q.data(), n), vel = sinew::points_in_blocks<const S>(v.data(), n);
+  const auto x = sinew::points_in_blocks<const T>(q.data(), n), vel = sinew::points_in_blocks<const T>(v.data(), n);
   for (auto _ : state) {
-    skin.accelerations(exec, 0.0, x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, -9.81});
+    skin.accelerations(exec, T(0), x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, T(-9.81)});
     benchmark::ClobberMemory();
   }
   sinew::bench::per_element(state, double(n));
@@ -66,6 +68,7 @@ void BM_SurfaceUpdate(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_ShapeMatching)->ArgsProduct({{10, 22, 47}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_ShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_ShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();
 BENCHMARK_MAIN();

@@ -26,7 +26,8 @@ struct Args {
   S activation = 0.7;  // peak activation of the biceps femoris
   S report = 0.1;      // table interval [s]
   std::string out = "out/knee";
-  std::string collision = "projection";  // or "full"
+  std::string collision = "projection";  // or "full", "none"
+  sinew::model::FatOptions<S> fat;       // the fat lattice
 };
 
 void usage() {
@@ -37,8 +38,12 @@ void usage() {
       "  --activation A   peak activation of the biceps femoris, in [0, 1] (default 0.7)\n"
       "  --report S       interval of the printed table in seconds (default 0.1)\n"
       "  --out DIR        output folder for knee_flexion.csv (default out/knee)\n"
-      "  --collision R    projection (the paper's closest-point rule, default) or full (swept\n"
-      "                   point-triangle tests, muscle-muscle and muscle-bone contact)\n"
+      "  --collision R    projection (the paper's closest-point rule, default), full (swept\n"
+      "                   point-triangle tests, muscle-muscle and muscle-bone contact) or none\n"
+      "  --rays N         fat lattice: points per ring around the leg (default 24)\n"
+      "  --ring-spacing S fat lattice: distance between rings in metres (default 0.01)\n"
+      "  --layers N       fat lattice: elements through the thickness (default 1)\n"
+      "  --knee-stiffness K  fat element stiffness within the knee band in N/m (default 600)\n"
       "  --help           this text");
 }
 
@@ -50,23 +55,49 @@ Args parse(int argc, char** argv) {
       if (i + 1 >= argc) throw sinew::InvalidInput("knee_flexion: " + k + " needs a value");
       return argv[++i];
     };
+    // a number that is all of the argument and passes `ok`, else an error naming the option
+    auto number = [&](bool (*ok)(double), const char* what) {
+      const std::string v = value();
+      std::size_t used = 0;
+      double d = 0;
+      try {
+        d = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || !std::isfinite(d) || !ok(d))
+        throw sinew::InvalidInput("knee_flexion: " + k + " needs " + what + ", not '" + v + "'");
+      return d;
+    };
+    auto positive = [](double d) { return d > 0; };
+    auto count = [](double d) { return d >= 1 && d == std::floor(d) && d < 1e6; };
     if (k == "--help" || k == "-h") {
       usage();
       std::exit(0);
     } else if (k == "--duration") {
-      a.duration = std::stod(value());
+      a.duration = number(positive, "a positive time");
     } else if (k == "--dt") {
-      a.dt = std::stod(value());
+      a.dt = number(positive, "a positive time step");
     } else if (k == "--activation") {
-      a.activation = std::stod(value());
+      a.activation = number([](double d) { return d >= 0 && d <= 1; }, "an activation in [0, 1]");
     } else if (k == "--report") {
-      a.report = std::stod(value());
+      a.report = number(positive, "a positive interval");
+    } else if (k == "--rays") {
+      a.fat.rays = static_cast<sinew::index>(
+          number([](double d) { return d >= 3 && d == std::floor(d) && d < 1e4; }, "a whole number of at least 3"));
+    } else if (k == "--ring-spacing") {
+      a.fat.ring_spacing = number(positive, "a positive distance");
+    } else if (k == "--layers") {
+      a.fat.layers = static_cast<sinew::index>(number(count, "a whole number of at least 1"));
+    } else if (k == "--knee-stiffness") {
+      a.fat.knee_stiffness = number(positive, "a positive stiffness");
     } else if (k == "--out") {
       a.out = value();
     } else if (k == "--collision") {
       a.collision = value();
-      if (a.collision != "projection" && a.collision != "full")
-        throw sinew::InvalidInput("knee_flexion: --collision takes projection or full, not '" + a.collision + "'");
+      if (a.collision != "projection" && a.collision != "full" && a.collision != "none")
+        throw sinew::InvalidInput("knee_flexion: --collision takes projection, full or none, not '" + a.collision +
+                                  "'");
     } else {
       throw sinew::InvalidInput("knee_flexion: unknown option " + k + " (see --help)");
     }
@@ -84,7 +115,9 @@ S flexor_activation(S t, S peak) {
 template <class Rule>
 int run(const Args& args) {
   // the default leg and its six muscles
-  sinew::model::KneeModel<S> model = sinew::model::knee_model<S>();
+  sinew::model::KneeModel<S> model = sinew::model::knee_model<S>({}, args.fat);
+  std::printf("fat lattice: %ld points, %ld elements\n", long(model.fat.point_count()),
+              long(model.fat.element_count()));
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
   options.check_interval = 10;  // energy and NaN checks every 10 steps (2 ms)
@@ -151,7 +184,9 @@ int run(const Args& args) {
 int main(int argc, char** argv) try {
   const Args args = parse(argc, argv);
   std::printf("collision rule: %s\n", args.collision.c_str());
-  return args.collision == "full" ? run<sinew::FullCollision>(args) : run<sinew::ClosestPointProjection>(args);
+  if (args.collision == "full") return run<sinew::FullCollision>(args);
+  if (args.collision == "none") return run<sinew::NoCollision>(args);
+  return run<sinew::ClosestPointProjection>(args);
 } catch (const sinew::Unstable& e) {
   std::fprintf(stderr, "%s\nThe table holds the rows before the failure.\n", e.what());
   return 2;

@@ -48,11 +48,14 @@ struct ClosestPointProjection {
     // fat points out of the muscles and the bones
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
+        // each point moves only itself against read-only surfaces: the points run in parallel
+        // under the scene's policy, with the same result on any thread count
         const S* inv = t.inverse_mass().data();
-        for (index i = 0; i < x.size; ++i) {
-          if (inv[i] == 0) continue;
-          detail::fat_out(meshes, capsules, off, x, v, i);
-        }
+        const auto* m = &meshes;
+        const auto* c = &capsules;
+        for_each(scene.execution(), x.size, [=](index i) {
+          if (inv[i] != 0) detail::fat_out(*m, *c, off, x, v, i);
+        });
       }
     });
   }

@@ -237,6 +237,8 @@ class BasicScene {
   const std::vector<Pose<S>>& current_poses() const { return current_poses_; }
 
   const Skeleton<S>& skeleton() const { return skeleton_; }
+  /// The execution policy the scene runs its kernels with (also for collision rules).
+  const Exec& execution() const { return exec_; }
   /// What a stateful collision rule keeps between steps (its contacts; see FullCollision).
   const typename detail::collision_state<Collision, S>::type& collision_state() const { return collision_state_; }
   template <std::size_t I>
