@@ -1,5 +1,6 @@
 // Closest-point projection against full collision on the same scene (issue 3): the paper's
 // claim is that projection is the faster rule. ns per fat point per pass.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -93,29 +94,41 @@ void BM_CollisionPass(benchmark::State& state) {
   state.counters["muscles"] = double(scene.tissue<0>().muscle_count());
 }
 
-/// The knee example's scene stepped with each rule.
+/// The knee example's run with each rule: its activation schedule (off for 0.2 s, a ramp to 0.7
+/// over 1 s) through the first 1.2 s, which flexes the knee to about 115 degrees; one iteration
+/// is the whole run. x_realtime: simulated seconds per wall second.
 template <class Rule>
-void BM_KneeWithRule(benchmark::State& state) {
-  auto model = sinew::model::knee_model<S>();
-  sinew::SceneOptions<S> o;
-  o.dt = 2e-4;
-  o.check_interval = 10;
-  sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
-      scene(model.skeleton, o, model.muscles, model.fat);
-  scene.template tissue<0>().set_activation(0, 0.5);
-  scene.template tissue<0>().set_activation(1, 0.5);
-  for (int k = 0; k < 500; ++k) scene.step();  // into the flexion
-  for (auto _ : state) scene.step();
-  state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
+void BM_KneeFlexion(benchmark::State& state) {
+  const S duration = 1.2;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto model = sinew::model::knee_model<S>();
+    sinew::SceneOptions<S> o;
+    o.dt = 2e-4;
+    o.check_interval = 10;
+    sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+        scene(model.skeleton, o, model.muscles, model.fat);
+    auto& m = scene.template tissue<0>();
+    state.ResumeTiming();
+    while (scene.time() < duration) {
+      const S a = 0.7 * std::clamp((scene.time() - 0.2) / 1.0, 0.0, 1.0);
+      m.set_activation(0, a);
+      m.set_activation(1, a);
+      scene.step();
+    }
+    benchmark::DoNotOptimize(scene.state().q);
+  }
+  state.counters["x_realtime"] = benchmark::Counter(duration, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 }  // namespace
 
 BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::ClosestPointProjection)
-    ->RangeMultiplier(10)
-    ->Range(1000, 1000000)
+    ->ArgsProduct({{1000, 10000, 100000, 1000000}, {1, 2}})
     ->UseRealTime();
-BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::FullCollision)->RangeMultiplier(10)->Range(1000, 1000000)->UseRealTime();
-BENCHMARK_TEMPLATE(BM_KneeWithRule, sinew::ClosestPointProjection)->UseRealTime();
-BENCHMARK_TEMPLATE(BM_KneeWithRule, sinew::FullCollision)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::FullCollision)
+    ->ArgsProduct({{1000, 10000, 100000, 1000000}, {1}})
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::ClosestPointProjection)->Iterations(1)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::FullCollision)->Iterations(1)->UseRealTime();
 BENCHMARK_MAIN();

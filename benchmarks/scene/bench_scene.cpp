@@ -79,25 +79,8 @@ void BM_KneeScene(benchmark::State& state) {
   state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-/// The knee example's full scene: muscles with surfaces, the fat lattice and the closest-point
-/// rule, dt = 2e-4 s, checks every 10 steps.
-void BM_KneeSkinScene(benchmark::State& state) {
-  auto model = sinew::model::knee_model<S>();
-  sinew::SceneOptions<S> o;
-  o.dt = 2e-4;
-  o.check_interval = 10;
-  sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::OpenMP, sinew::SpringMuscle<S>,
-               sinew::ShapeMatchingSkin<S>>
-      scene(model.skeleton, o, model.muscles, model.fat);
-  scene.tissue<0>().set_activation(0, 0.5);
-  scene.tissue<0>().set_activation(1, 0.5);
-  for (auto _ : state) scene.step();
-  state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
-}
-
 }  // namespace
 
-BENCHMARK(BM_KneeSkinScene)->UseRealTime();
 BENCHMARK(BM_MuscleScene)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();

@@ -35,7 +35,8 @@ struct has_quality<
 }  // namespace detail
 
 /// Gathers the diagnostics of `scene`. The penetration depth uses its own inside test (the
-/// winding number) and the closest point over every triangle of each muscle.
+/// winding number of the whole surface, for points in a muscle's bounds) and the closest point
+/// over every triangle of each muscle.
 template <class Scene>
 Diagnostics<typename Scene::scalar> diagnose(const Scene& scene) {
   using S = typename Scene::scalar;
@@ -62,11 +63,26 @@ Diagnostics<typename Scene::scalar> diagnose(const Scene& scene) {
       elements += t.element_count();
     }
     if constexpr (detail::is_fat<T>::value) {
+      // each muscle's bounds: outside them the winding number is 0
+      using vec3 = Eigen::Matrix<S, 3, 1>;
+      std::vector<std::vector<std::pair<vec3, vec3>>> bounds;
+      for (const MuscleSurface<S>* s : surfaces) {
+        bounds.emplace_back();
+        for (index m = 0; m < s->muscle_count(); ++m) {
+          vec3 lo = vec3::Constant(std::numeric_limits<S>::max()), hi = -lo;
+          for (index k = s->first_vertex(m); k < s->first_vertex(m + 1); ++k)
+            lo = lo.cwiseMin(s->vertices().get(k)), hi = hi.cwiseMax(s->vertices().get(k));
+          bounds.back().push_back({lo, hi});
+        }
+      }
       const S* inv = t.inverse_mass().data();
       for (index i = 0; i < x.size; ++i)
-        for (const MuscleSurface<S>* s : surfaces)
-          for (index m = 0; m < s->muscle_count(); ++m) {
+        for (std::size_t j = 0; j < surfaces.size(); ++j)
+          for (index m = 0; m < surfaces[j]->muscle_count(); ++m) {
+            const MuscleSurface<S>* s = surfaces[j];
             const auto p = x.get(i);
+            const auto& [lo, hi] = bounds[j][static_cast<std::size_t>(m)];
+            if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
             const index f = s->first_triangle(m), l = s->first_triangle(m + 1);
             if (winding_number(p, s->vertices(), s->triangles().data(), f, l) < S(0.5)) continue;
             S best = std::numeric_limits<S>::max();
