@@ -29,6 +29,15 @@ if(SINEW_USE_OPENMP AND OpenMP_CXX_FOUND)
   set(SINEW_CONFIG_DEPENDENCIES "find_dependency(OpenMP COMPONENTS CXX)")
 endif()
 
+# gzip-encoded NRRD volumes (3D Slicer's default) need zlib; raw NRRD and PGM do not
+find_package(ZLIB)
+option(SINEW_WITH_ZLIB "Read gzip-encoded NRRD volumes (links zlib where it is found)" ON)
+if(SINEW_WITH_ZLIB AND ZLIB_FOUND)
+  target_link_libraries(sinew INTERFACE ZLIB::ZLIB)
+  target_compile_definitions(sinew INTERFACE SINEW_WITH_ZLIB)
+  string(APPEND SINEW_CONFIG_DEPENDENCIES "\nfind_dependency(ZLIB)")
+endif()
+
 # --- install and export, for find_package(sinew CONFIG) ---
 install(TARGETS sinew EXPORT sinewTargets)
 install(DIRECTORY include/sinew DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

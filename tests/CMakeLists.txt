@@ -13,6 +13,7 @@ set(SINEW_TEST_SOURCES
   tissue/test_muscle_surface.cpp
   tissue/test_shape_matching.cpp
   collide/test_collision.cpp
+  io/test_io.cpp
   model/test_knee.cpp
   scene/test_scene.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)

@@ -14,6 +14,7 @@
 #include "sinew/integrate/rk4.hpp"
 #include "sinew/integrate/semi_implicit_euler.hpp"
 #include "sinew/integrate/velocity_verlet.hpp"
+#include "sinew/io/slice_stack.hpp"
 #include "sinew/model/lattice.hpp"
 #include "sinew/model/leg.hpp"
 #include "sinew/scene/diagnostics.hpp"
