@@ -15,6 +15,7 @@ set(SINEW_TEST_SOURCES
   collide/test_collision.cpp
   io/test_io.cpp
   model/test_knee.cpp
+  model/test_polygons.cpp
   scene/test_scene.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
