@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <catch2/catch.hpp>
+#include <sinew/model/lattice.hpp>
 #include <sinew/model/polygons.hpp>
 
 namespace {
@@ -93,4 +94,32 @@ TEST_CASE("Slice reduction: every n-th slice, or a chosen count from first to la
   CHECK(sinew::model::evenly_spaced_slices(11, 3) == std::vector<int>{0, 5, 10});
   CHECK_THROWS_AS(sinew::model::evenly_spaced_slices(10, 11), sinew::InvalidInput);
   CHECK_THROWS_AS(sinew::model::every_nth_slice(10, 0), sinew::InvalidInput);
+}
+
+TEST_CASE("Layered lattice: the counts its construction predicts, and no element inverted at rest", "[model]") {
+  // R rings of K rays, L layers between radii 3 and 4.5 cm, rings 1 cm apart downwards
+  const sinew::index R = 5, K = 12, L = 2;
+  std::vector<std::vector<Eigen::Vector3d>> inner(R), outer(R);
+  for (sinew::index r = 0; r < R; ++r)
+    for (sinew::index k = 0; k < K; ++k) {
+      const double th = 2 * M_PI * double(k) / double(K), z = -0.01 * double(r);
+      inner[std::size_t(r)].push_back({0.03 * std::cos(th), 0.03 * std::sin(th), z});
+      outer[std::size_t(r)].push_back({0.045 * std::cos(th), 0.045 * std::sin(th), z});
+    }
+  auto spec = sinew::model::layered_lattice<double>(inner, outer, L);
+  // points R K (L + 1); elements (R - 1) K L; edges: around each ring R K (L + 1), along each ray
+  // R K L, between rings (R - 1) K (L + 1)
+  CHECK(spec.points.size() == std::size_t(R * K * (L + 1)));
+  CHECK(spec.elements.size() == std::size_t((R - 1) * K * L));
+  CHECK(sinew::model::lattice_edge_count(spec) == R * K * (L + 1) + R * K * L + (R - 1) * K * (L + 1));
+  spec.stiffness.assign(spec.elements.size(), 100.0);
+  sinew::model::lump_masses(spec, 900.0);
+  sinew::model::damping_from_ratio(spec, 0.3);
+  // the fat's volume: the annulus 3 to 4.5 cm over 4 cm, inscribed in 12-gons
+  double mass = 0;
+  for (double m : spec.mass) mass += m;
+  const double area = 0.5 * K * std::sin(2 * M_PI / K) * (0.045 * 0.045 - 0.03 * 0.03);
+  CHECK(mass == Approx(900.0 * area * 0.04).epsilon(1e-9));
+  CHECK_NOTHROW(sinew::ShapeMatchingSkin<double>(spec));  // it rejects an element inverted at rest
+  CHECK_THROWS_AS(sinew::model::layered_lattice<double>(inner, outer, 0), sinew::InvalidInput);
 }

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "sinew/geometry/closest.hpp"
+#include "sinew/model/lattice.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/shape_matching_skin.hpp"
 #include "sinew/tissue/spring_muscle.hpp"
@@ -258,12 +259,9 @@ class MuscleReach {
 template <class S>
 SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const SpringMuscle<S>* muscles = nullptr) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
-  SkinSpec<S> s;
-  s.name = "fat";
   const S knee_z = -S(de_leva_thigh.length);
   const index rings = static_cast<index>(std::llround(double((o.top - o.bottom) / o.ring_spacing))) + 1;
   const index K = o.rays, L = o.layers;
-  auto id = [&](index r, index k, index l) { return (r * K + (k % K)) * (L + 1) + l; };
   // radii blend from the thigh's to the shank's across the knee band
   auto radius = [&](S z, S thigh, S shank) {
     const S t = std::clamp((knee_z + o.knee_band - z) / (2 * o.knee_band), S(0), S(1));
@@ -271,6 +269,7 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const Sp
   };
   std::optional<MuscleReach<S>> reach;
   if (muscles != nullptr) reach.emplace(sk, *muscles);
+  std::vector<std::vector<vec3>> inner(static_cast<std::size_t>(rings)), outer(inner.size());
   for (index r = 0; r < rings; ++r) {
     const S z = o.top - S(r) * o.ring_spacing;
     const S ri0 = radius(z, o.thigh_inner, o.shank_inner), ro0 = radius(z, o.thigh_outer, o.shank_outer);
@@ -278,39 +277,26 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const Sp
       const S th = S(2 * M_PI) * S(k) / S(K);
       const S ri = reach ? std::max(ri0, (*reach)(z, th) + o.muscle_clearance) : ri0;
       const S ro = std::max(ro0, ri + o.min_thickness);
-      for (index l = 0; l <= L; ++l) {
-        const S rr = ri + (ro - ri) * S(l) / S(L);
-        s.points.push_back(vec3(rr * std::cos(th), rr * std::sin(th), z));
-      }
+      inner[std::size_t(r)].push_back(vec3(ri * std::cos(th), ri * std::sin(th), z));
+      outer[std::size_t(r)].push_back(vec3(ro * std::cos(th), ro * std::sin(th), z));
     }
   }
-  // elements: corners (ray, layer, ring) so that the corner Jacobians are positive
-  for (index r = 0; r + 1 < rings; ++r)
-    for (index k = 0; k < K; ++k)
-      for (index l = 0; l < L; ++l) {
-        s.elements.push_back({id(r, k, l), id(r, k + 1, l), id(r, k + 1, l + 1), id(r, k, l + 1), id(r + 1, k, l),
-                              id(r + 1, k + 1, l), id(r + 1, k + 1, l + 1), id(r + 1, k, l + 1)});
-        const S zc = o.top - (S(r) + S(0.5)) * o.ring_spacing;
-        s.stiffness.push_back(std::abs(zc - knee_z) < o.knee_band ? o.knee_stiffness : o.stiffness);
-      }
-  // masses: each element's volume spread over its 8 points; dampers from the damping ratio
-  s.mass.assign(s.points.size(), S(0));
-  for (const auto& e : s.elements) {
-    std::array<vec3, 8> c;
-    for (int l = 0; l < 8; ++l) c[l] = s.points[static_cast<std::size_t>(e[l])];
-    const S m = o.density * geometry::hex_volume<S>(c.data()) / S(8);
-    for (index p : e) s.mass[static_cast<std::size_t>(p)] += m;
+  SkinSpec<S> s = layered_lattice<S>(inner, outer, L);
+  s.name = "fat";
+  // stiffer within the knee band; masses from the volume, dampers from the damping ratio
+  for (index r = 0; r + 1 < rings; ++r) {
+    const S zc = o.top - (S(r) + S(0.5)) * o.ring_spacing;
+    s.stiffness.insert(s.stiffness.end(), static_cast<std::size_t>(K * L),
+                       std::abs(zc - knee_z) < o.knee_band ? o.knee_stiffness : o.stiffness);
   }
-  for (std::size_t e = 0; e < s.elements.size(); ++e) {
-    const S m = s.mass[static_cast<std::size_t>(s.elements[e][0])];
-    s.damping.push_back(S(2) * o.damping_ratio * std::sqrt(s.stiffness[e] * m));
-  }
+  lump_masses(s, o.density);
+  damping_from_ratio(s, o.damping_ratio);
   // the inner boundary rides on the bones, except across the knee
   const index thigh = sk.bone_index(LegNames::thigh), shank = sk.bone_index(LegNames::shank);
   for (index r = 0; r < rings; ++r) {
     const S z = o.top - S(r) * o.ring_spacing;
     if (std::abs(z - knee_z) < o.knee_band) continue;
-    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, id(r, k, 0)});
+    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, (r * K + k) * (L + 1)});
   }
   return s;
 }
