@@ -38,6 +38,15 @@ if(SINEW_WITH_ZLIB AND ZLIB_FOUND)
   string(APPEND SINEW_CONFIG_DEPENDENCIES "\nfind_dependency(ZLIB)")
 endif()
 
+# PNG slices need libpng; PGM slices do not
+find_package(PNG)
+option(SINEW_WITH_PNG "Read PNG slices (links libpng where it is found)" ON)
+if(SINEW_WITH_PNG AND PNG_FOUND)
+  target_link_libraries(sinew INTERFACE PNG::PNG)
+  target_compile_definitions(sinew INTERFACE SINEW_WITH_PNG)
+  string(APPEND SINEW_CONFIG_DEPENDENCIES "\nfind_dependency(PNG)")
+endif()
+
 # --- install and export, for find_package(sinew CONFIG) ---
 install(TARGETS sinew EXPORT sinewTargets)
 install(DIRECTORY include/sinew DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

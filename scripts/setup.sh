@@ -3,7 +3,7 @@
 # Works as root, or as a normal user through sudo; running it twice installs nothing twice.
 set -euo pipefail
 
-pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev)
+pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev libpng-dev)
 if [ "${1:-}" = "--test" ]; then
   pkgs+=(clang-format)
 fi

@@ -1,4 +1,4 @@
-// The slice-stack loader: PGM and NRRD read back what was written, and every bad input fails
+// The slice-stack loader: PGM, PNG and NRRD read back what was written, and every bad input fails
 // with an error that names the file and the line or byte offset.
 #include <array>
 #include <cstdint>
@@ -9,6 +9,9 @@
 
 #if defined(SINEW_WITH_ZLIB)
 #include <zlib.h>
+#endif
+#if defined(SINEW_WITH_PNG)
+#include <png.h>
 #endif
 
 #include <catch2/catch.hpp>
@@ -202,5 +205,39 @@ TEST_CASE("Slice stack: a gzip NRRD (3D Slicer's default) loads, and corrupt dat
   put_bytes(dir / "leg.nrrd", file);
   CHECK_THROWS_WITH(sinew::io::load_slice_stack(dir / "m.txt"),
                     Contains("leg.nrrd: byte offset " + std::to_string(header.size())) && Contains("gzip"));
+}
+#endif
+
+#if defined(SINEW_WITH_PNG)
+TEST_CASE("Slice stack: PNG slices load; truncated, colour and undeclared-label PNGs are named", "[io]") {
+  const fs::path dir = scratch("png");
+  std::string m = "sinew-slices 1\nspacing 0.001 0.001 0.005\n" + labels;
+  for (int k = 0; k < 2; ++k) {
+    const std::string name = "s" + std::to_string(k) + ".png";
+    sinew::io::write_png(dir / name, slice(6, 5));
+    m += "slice " + name + "\n";
+  }
+  write_text(dir / "stack.txt", m);
+  const auto st = sinew::io::load_slice_stack(dir / "stack.txt");
+  CHECK(st.size == std::array<int, 3>{6, 5, 2});
+  CHECK(st.at(3, 2, 1) == 1);
+  CHECK(st.at(0, 0, 0) == 4);
+  // an undeclared label: the pixel, without a byte offset (the data are compressed)
+  auto im = slice(6, 5);
+  im.pixels[2 * 6 + 4] = 7;
+  sinew::io::write_png(dir / "s1.png", im);
+  CHECK_THROWS_WITH(sinew::io::load_slice_stack(dir / "stack.txt"), Contains("s1.png: pixel (4, 2) has label 7"));
+  // truncated
+  auto b = bytes_of(dir / "s0.png");
+  b.resize(b.size() / 2);
+  put_bytes(dir / "s0.png", b);
+  CHECK_THROWS_WITH(sinew::io::load_slice_stack(dir / "stack.txt"), Contains("s0.png: ") && Contains("PNG"));
+  // colour
+  png_image rgb{};
+  rgb.version = PNG_IMAGE_VERSION;
+  rgb.width = 6, rgb.height = 5, rgb.format = PNG_FORMAT_RGB;
+  std::vector<std::uint8_t> px(6 * 5 * 3, 10);
+  REQUIRE(png_image_write_to_file(&rgb, (dir / "s0.png").string().c_str(), 0, px.data(), 0, nullptr));
+  CHECK_THROWS_WITH(sinew::io::load_slice_stack(dir / "stack.txt"), Contains("s0.png: not an 8-bit grayscale PNG"));
 }
 #endif

@@ -14,6 +14,7 @@
 #include "sinew/core/error.hpp"
 #include "sinew/io/nrrd.hpp"
 #include "sinew/io/pgm.hpp"
+#include "sinew/io/png.hpp"
 
 namespace sinew::io {
 
@@ -35,7 +36,7 @@ struct LabelInfo {
 ///     label 4 muscle biceps_femoris_long
 ///     label 10 fat
 ///     label 11 skin
-///     slice slice_000.pgm                # top to bottom, one line each ...
+///     slice slice_000.pgm                # top to bottom, one line each (.pgm, or .png) ...
 ///     volume leg.nrrd                    # ... or one NRRD volume instead
 struct Manifest {
   std::filesystem::path path;  ///< the manifest file; image paths are relative to its folder
@@ -166,7 +167,8 @@ inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
     st.labels = std::move(v.data);
   } else {
     for (std::size_t k = 0; k < m.slices.size(); ++k) {
-      ImageFile f = read_pgm(m.slices[k]);
+      const std::string ext = m.slices[k].extension().string();
+      ImageFile f = ext == ".png" || ext == ".PNG" ? read_png(m.slices[k]) : read_pgm(m.slices[k]);
       if (k == 0) {
         st.size = {f.image.width, f.image.height, int(m.slices.size())};
       } else if (f.image.width != st.size[0] || f.image.height != st.size[1]) {
@@ -188,10 +190,12 @@ inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
       const std::string place = "pixel (" + std::to_string(r % std::size_t(st.size[0])) + ", " +
                                 std::to_string(r / std::size_t(st.size[0])) + ")";
       const std::string file = m.volume.empty() ? m.slices[z].string() : m.volume.string();
+      const bool png = m.volume.empty() && offsets[z] == 0;  // compressed: no byte offset of a pixel
       const std::size_t offset = m.volume.empty() ? offsets[z] + r : i;
       throw InvalidInput(file + ": " + place + (m.volume.empty() ? "" : " of slice " + std::to_string(z)) +
-                         " at byte offset " + std::to_string(offset) + (m.volume.empty() ? "" : " of the data") +
-                         " has label " + std::to_string(label) + ", which " + m.path.string() + " does not declare");
+                         (png ? std::string() : " at byte offset " + std::to_string(offset)) +
+                         (m.volume.empty() ? "" : " of the data") + " has label " + std::to_string(label) + ", which " +
+                         m.path.string() + " does not declare");
     }
     seen[std::size_t(label)] = true;
   }
