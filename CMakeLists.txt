@@ -29,23 +29,20 @@ if(SINEW_USE_OPENMP AND OpenMP_CXX_FOUND)
   set(SINEW_CONFIG_DEPENDENCIES "find_dependency(OpenMP COMPONENTS CXX)")
 endif()
 
-# gzip-encoded NRRD volumes (3D Slicer's default) need zlib; raw NRRD and PGM do not
-find_package(ZLIB)
-option(SINEW_WITH_ZLIB "Read gzip-encoded NRRD volumes (links zlib where it is found)" ON)
-if(SINEW_WITH_ZLIB AND ZLIB_FOUND)
-  target_link_libraries(sinew INTERFACE ZLIB::ZLIB)
-  target_compile_definitions(sinew INTERFACE SINEW_WITH_ZLIB)
-  string(APPEND SINEW_CONFIG_DEPENDENCIES "\nfind_dependency(ZLIB)")
-endif()
-
-# PNG slices need libpng; PGM slices do not
-find_package(PNG)
-option(SINEW_WITH_PNG "Read PNG slices (links libpng where it is found)" ON)
-if(SINEW_WITH_PNG AND PNG_FOUND)
-  target_link_libraries(sinew INTERFACE PNG::PNG)
-  target_compile_definitions(sinew INTERFACE SINEW_WITH_PNG)
-  string(APPEND SINEW_CONFIG_DEPENDENCIES "\nfind_dependency(PNG)")
-endif()
+# optional libraries: each links sinew::sinew to <target> and defines <option> where found
+function(sinew_optional_dependency package target option_name doc)
+  find_package(${package})
+  option(${option_name} "${doc}" ON)
+  if(${option_name} AND ${package}_FOUND)
+    target_link_libraries(sinew INTERFACE ${target})
+    target_compile_definitions(sinew INTERFACE ${option_name})
+    set(SINEW_CONFIG_DEPENDENCIES "${SINEW_CONFIG_DEPENDENCIES}\nfind_dependency(${package})" PARENT_SCOPE)
+  endif()
+endfunction()
+# gzip-encoded NRRD volumes (3D Slicer's default) need zlib, PNG slices libpng; raw NRRD and
+# PGM need neither
+sinew_optional_dependency(ZLIB ZLIB::ZLIB SINEW_WITH_ZLIB "Read gzip-encoded NRRD volumes (links zlib where found)")
+sinew_optional_dependency(PNG PNG::PNG SINEW_WITH_PNG "Read PNG slices (links libpng where found)")
 
 # --- install and export, for find_package(sinew CONFIG) ---
 install(TARGETS sinew EXPORT sinewTargets)
