@@ -18,9 +18,9 @@
 
 namespace sinew {
 
-/// The full rule (docs/model.md, "Full collision"). Each step it
-/// 1. keeps muscles out of bones: a muscle surface vertex inside a bone capsule moves its ring's
-///    axis point out along the capsule's normal by the vertex's depth;
+/// The full rule (docs/model.md, "Collision: the full rule"). Each step it
+/// 1. keeps muscles out of bones: a ring with vertices inside a bone capsule moves its axis point
+///    away from the capsule's axis by the least shift that takes every vertex of the ring out;
 /// 2. keeps muscles out of each other: a surface vertex of one muscle inside another moves the
 ///    two axis points involved apart along the other's face normal, shared by inverse mass, and
 ///    removes their approaching normal velocity (momentum-conserving, inelastic);
@@ -58,7 +58,7 @@ struct FullCollision {
     std::vector<index> touching, touching_before;  ///< per fat point: the muscle it touches, or -1
     std::vector<index> first_triangle;             ///< per muscle: its first triangle in the hash
     SpatialHash<S> hash;
-    index muscle_contacts = 0;  ///< surface vertices moved out of other muscles or bones, last step
+    index muscle_contacts = 0;  ///< rings moved out of bones and muscle pairs pushed apart, last step
   };
 
   /// Before the integrator: remembers where every fat point and surface vertex starts.
