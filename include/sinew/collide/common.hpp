@@ -54,15 +54,19 @@ struct MeshView {
   index first_axis_point = 0;               ///< its axis points in its tissue's state
   index ring_vertices = 0;
 
-  /// The velocity of the surface near p: that of the nearest axis point.
-  Eigen::Matrix<S, 3, 1> velocity_near(const Eigen::Matrix<S, 3, 1>& p) const {
+  /// The axis point nearest to p (its index in `axis`).
+  index nearest_axis_point(const Eigen::Matrix<S, 3, 1>& p) const {
     index near = 0;
     S nd = S(1e30);
     for (index k = 0; k < axis.size; ++k) {
       const S d = (axis.get(k) - p).squaredNorm();
       if (d < nd) nd = d, near = k;
     }
-    return axis_velocity.get(near);
+    return near;
+  }
+  /// The velocity of the surface near p: that of the nearest axis point.
+  Eigen::Matrix<S, 3, 1> velocity_near(const Eigen::Matrix<S, 3, 1>& p) const {
+    return axis_velocity.get(nearest_axis_point(p));
   }
 };
 

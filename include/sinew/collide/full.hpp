@@ -226,13 +226,7 @@ struct FullCollision {
             const auto [c, n] = detail::closest_on_mesh(B, p);
             const S depth = (c - p).norm();
             if (depth <= best.depth) continue;
-            index near = 0;
-            S nd = S(1e30);
-            for (index j = 0; j < B.axis.size; ++j) {
-              const S d = (B.axis.get(j) - c).squaredNorm();
-              if (d < nd) nd = d, near = j;
-            }
-            best = {A.first_axis_point + r, B.first_axis_point + near, depth, n};
+            best = {A.first_axis_point + r, B.first_axis_point + B.nearest_axis_point(c), depth, n};
           }
           if (best.b >= 0 && inv[best.a] + inv[best.b] > 0) pushes.push_back(best);
         }
