@@ -208,10 +208,8 @@ const MeshView<S>* project_out_of_meshes(const std::vector<MeshView<S>>& meshes,
                                          index i) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const vec3 p = x.get(i);
-  bool any = false;
-  for (const auto& mesh : meshes) any = any || inside(mesh, p);
-  if (!any) return nullptr;
-  // the best candidate outside every other muscle, else the best of all
+  // the best candidate outside every other muscle, else the best of all (no candidate: p is in
+  // no muscle)
   struct Candidate {
     S depth = S(1e30);
     vec3 target, normal;
