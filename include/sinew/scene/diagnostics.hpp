@@ -3,12 +3,10 @@
 #pragma once
 
 #include <algorithm>
-#include <cmath>
-#include <limits>
 #include <type_traits>
 #include <vector>
 
-#include "sinew/collide/closest_point.hpp"
+#include "sinew/collide/common.hpp"
 #include "sinew/tissue/shape_matching_skin.hpp"
 #include "sinew/tissue/spring_muscle.hpp"
 
@@ -43,12 +41,12 @@ Diagnostics<typename Scene::scalar> diagnose(const Scene& scene) {
   Diagnostics<S> d;
   S ratio_sum = 0;
   index elements = 0;
-  std::vector<const MuscleSurface<S>*> surfaces;
-  scene.visit_tissues([&](const auto& t, Points<const S>, Points<const S>) {
+  std::vector<detail::MeshView<S>> meshes;
+  scene.visit_tissues([&](const auto& t, Points<const S> x, Points<const S> v) {
     if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
       if (const auto* s = t.surface()) {
-        surfaces.push_back(s);
         for (index m = 0; m < s->muscle_count(); ++m) d.muscle_volume_ratio.push_back(s->volume(m) / s->rest_volume(m));
+        detail::append_meshes(t, x, v, meshes);
       }
     }
   });
@@ -63,40 +61,17 @@ Diagnostics<typename Scene::scalar> diagnose(const Scene& scene) {
       elements += t.element_count();
     }
     if constexpr (detail::is_fat<T>::value) {
-      // each muscle's bounds: outside them the winding number is 0
-      using vec3 = Eigen::Matrix<S, 3, 1>;
-      std::vector<std::vector<std::pair<vec3, vec3>>> bounds;
-      for (const MuscleSurface<S>* s : surfaces) {
-        bounds.emplace_back();
-        for (index m = 0; m < s->muscle_count(); ++m) {
-          vec3 lo = vec3::Constant(std::numeric_limits<S>::max()), hi = -lo;
-          for (index k = s->first_vertex(m); k < s->first_vertex(m + 1); ++k)
-            lo = lo.cwiseMin(s->vertices().get(k)), hi = hi.cwiseMax(s->vertices().get(k));
-          bounds.back().push_back({lo, hi});
-        }
-      }
       const S* inv = t.inverse_mass().data();
       for (index i = 0; i < x.size; ++i)
-        for (std::size_t j = 0; j < surfaces.size(); ++j)
-          for (index m = 0; m < surfaces[j]->muscle_count(); ++m) {
-            const MuscleSurface<S>* s = surfaces[j];
-            const auto p = x.get(i);
-            const auto& [lo, hi] = bounds[j][static_cast<std::size_t>(m)];
-            if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
-            const index f = s->first_triangle(m), l = s->first_triangle(m + 1);
-            if (winding_number(p, s->vertices(), s->triangles().data(), f, l) < S(0.5)) continue;
-            S best = std::numeric_limits<S>::max();
-            for (index k = f; k < l; ++k) {
-              const auto& tri = s->triangles()[static_cast<std::size_t>(k)];
-              best = std::min(best,
-                              (geometry::closest_on_triangle<S>(p, s->vertices().get(tri[0]), s->vertices().get(tri[1]),
-                                                                s->vertices().get(tri[2])) -
-                               p)
-                                  .squaredNorm());
-            }
-            S& worst = inv[i] > 0 ? d.max_penetration : d.max_penetration_attached;
-            worst = std::max(worst, std::sqrt(best));
-          }
+        for (const detail::MeshView<S>& mesh : meshes) {
+          const auto p = x.get(i);
+          // outside a muscle's bounds its winding number is 0
+          if ((p.array() < mesh.lo.array()).any() || (p.array() > mesh.hi.array()).any()) continue;
+          if (winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle, mesh.last_triangle) < S(0.5))
+            continue;
+          S& worst = inv[i] > 0 ? d.max_penetration : d.max_penetration_attached;
+          worst = std::max(worst, (detail::closest_on_mesh(mesh, p).first - p).norm());
+        }
     }
   });
   if (elements > 0) d.mean_volume_ratio = ratio_sum / S(elements);
