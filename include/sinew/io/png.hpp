@@ -2,8 +2,10 @@
 // libpng: SINEW_WITH_PNG).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "sinew/core/error.hpp"
 #include "sinew/io/pgm.hpp"
@@ -53,17 +55,22 @@ inline ImageFile read_png(const std::filesystem::path& path) {
 #endif
 }
 
-/// Writes an 8-bit grayscale PNG, by way of a temporary name.
+/// Writes an 8-bit grayscale PNG, by way of a temporary name (write_bytes).
 inline void write_png(const std::filesystem::path& path, const Image& image) {
 #if defined(SINEW_WITH_PNG)
   png_image im{};
   im.version = PNG_IMAGE_VERSION;
   im.width = png_uint_32(image.width), im.height = png_uint_32(image.height);
   im.format = PNG_FORMAT_GRAY;
-  const std::filesystem::path tmp = path.string() + ".partial";
-  if (!png_image_write_to_file(&im, tmp.string().c_str(), 0, image.pixels.data(), 0, nullptr))
-    throw InvalidInput(tmp.string() + ": cannot write PNG (" + im.message + ")");
-  std::filesystem::rename(tmp, path);
+  // compressed in memory: the size first, then the data
+  png_alloc_size_t size = 0;
+  if (!png_image_write_get_memory_size(im, size, 0, image.pixels.data(), 0, nullptr))
+    throw InvalidInput(path.string() + ": cannot encode PNG (" + im.message + ")");
+  std::vector<std::uint8_t> bytes(size);
+  if (!png_image_write_to_memory(&im, bytes.data(), &size, 0, image.pixels.data(), 0, nullptr))
+    throw InvalidInput(path.string() + ": cannot encode PNG (" + im.message + ")");
+  bytes.resize(size);
+  write_bytes(path, bytes);
 #else
   (void)image;
   throw InvalidInput(path.string() + ": writing PNG needs sinew built with libpng (SINEW_WITH_PNG)");
