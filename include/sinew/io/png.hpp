@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "sinew/core/error.hpp"
+#include "sinew/io/file.hpp"
 #include "sinew/io/pgm.hpp"
 
 #if defined(SINEW_WITH_PNG)
