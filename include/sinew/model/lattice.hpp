@@ -42,6 +42,12 @@ SkinSpec<S> box_lattice(int nx, int ny, int nz, S h, S k, S d, S m,
   return s;
 }
 
+/// Index of the point of ring r, ray k (taken modulo `rays`) and layer l (0 inner .. layers
+/// outer) in a layered_lattice of `rays` rays and `layers` layers.
+inline index layered_point(index r, index k, index l, index rays, index layers) {
+  return (r * rays + (k % rays)) * (layers + 1) + l;
+}
+
 /// Step 3: joins the rings of R slices into a lattice. inner[r] and outer[r] are ring r's K
 /// points [m] on the inner and outer boundary, ray k of one ring corresponding to ray k of the
 /// next; rings go downwards (ring r + 1 below ring r, towards -z) and the rays counter-clockwise
@@ -60,7 +66,7 @@ SkinSpec<S> layered_lattice(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>
                     "layered_lattice: ring " + std::to_string(r) + " does not have " + std::to_string(K) +
                         " inner and outer points");
   SkinSpec<S> s;
-  auto id = [&](index r, index k, index l) { return (r * K + (k % K)) * (layers + 1) + l; };
+  auto id = [&](index r, index k, index l) { return layered_point(r, k, l, K, layers); };
   for (index r = 0; r < R; ++r)
     for (index k = 0; k < K; ++k)
       for (index l = 0; l <= layers; ++l)

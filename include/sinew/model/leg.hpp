@@ -296,7 +296,7 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const Sp
   for (index r = 0; r < rings; ++r) {
     const S z = o.top - S(r) * o.ring_spacing;
     if (std::abs(z - knee_z) < o.knee_band) continue;
-    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, (r * K + k) * (L + 1)});
+    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, layered_point(r, k, 0, K, L)});
   }
   return s;
 }
