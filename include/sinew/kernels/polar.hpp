@@ -10,6 +10,16 @@
 
 namespace sinew::kernels {
 
+/// The rotation matrix of the unit quaternion (w, x, y, z), row-major, in scalar code (so that it
+/// vectorises across elements and runs in a GPU thread).
+template <class S>
+SINEW_HD SINEW_INLINE void quaternion_matrix(S w, S x, S y, S z, S (&r)[9]) {
+  const S xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+  r[0] = 1 - 2 * (yy + zz), r[1] = 2 * (xy - wz), r[2] = 2 * (xz + wy);
+  r[3] = 2 * (xy + wz), r[4] = 1 - 2 * (xx + zz), r[5] = 2 * (yz - wx);
+  r[6] = 2 * (xz - wy), r[7] = 2 * (yz + wx), r[8] = 1 - 2 * (xx + yy);
+}
+
 /// One iteration of the rotation fit on the unit quaternion (w, x, y, z) for the 3x3 matrix a
 /// (row-major): with R the quaternion's matrix and r_i, a_i the columns of R and A,
 /// \f[ \omega = \frac{\sum_i r_i \times a_i}{\left|\sum_i r_i \cdot a_i\right| + \epsilon}, \f]
@@ -20,11 +30,9 @@ namespace sinew::kernels {
 /// point. Returns |omega| (before the turn). Branch-free, for CPU loops and GPU threads alike.
 template <class S>
 SINEW_HD SINEW_INLINE S rotation_step(const S (&a)[9], S& w, S& x, S& y, S& z) {
-  // R from q
-  const S xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
-  const S r00 = 1 - 2 * (yy + zz), r01 = 2 * (xy - wz), r02 = 2 * (xz + wy);
-  const S r10 = 2 * (xy + wz), r11 = 1 - 2 * (xx + zz), r12 = 2 * (yz - wx);
-  const S r20 = 2 * (xz - wy), r21 = 2 * (yz + wx), r22 = 1 - 2 * (xx + yy);
+  S R[9];
+  quaternion_matrix(w, x, y, z, R);
+  const S r00 = R[0], r01 = R[1], r02 = R[2], r10 = R[3], r11 = R[4], r12 = R[5], r20 = R[6], r21 = R[7], r22 = R[8];
   // sum over columns j of R.col(j) x A.col(j), and of R.col(j) . A.col(j)
   const S nx = (r10 * a[6] - r20 * a[3]) + (r11 * a[7] - r21 * a[4]) + (r12 * a[8] - r22 * a[5]);
   const S ny = (r20 * a[0] - r00 * a[6]) + (r21 * a[1] - r01 * a[7]) + (r22 * a[2] - r02 * a[8]);

@@ -89,20 +89,17 @@ struct ElementFit : ElementFitArgs<S> {
     f.qw[e] = w, f.qx[e] = qi, f.qy[e] = qj, f.qz[e] = qk;
     f.cx[e] = sx, f.cy[e] = sy, f.cz[e] = sz;
     // each point's goal, the paper's Eq. 3: g = c + R r; stored as the pull k g + d mean velocity
-    const S xx = qi * qi, yy = qj * qj, zz = qk * qk, xy = qi * qj, xz = qi * qk, yz = qj * qk;
-    const S wx = w * qi, wy = w * qj, wz = w * qk;
-    const S r00 = 1 - 2 * (yy + zz), r01 = 2 * (xy - wz), r02 = 2 * (xz + wy);
-    const S r10 = 2 * (xy + wz), r11 = 1 - 2 * (xx + zz), r12 = 2 * (yz - wx);
-    const S r20 = 2 * (xz - wy), r21 = 2 * (yz + wx), r22 = 1 - 2 * (xx + yy);
+    S R[9];
+    quaternion_matrix(w, qi, qj, qk, R);
     const S ke = f.k[e], de = f.damping[e];
     const S bx = de * ux, by = de * uy, bz = de * uz;
     SINEW_UNROLL
     for (int l = 0; l < L; ++l) {
       const index s = l * elements + e;
       const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
-      f.pull_x[s] = ke * (sx + r00 * r0 + r01 * r1 + r02 * r2) + bx;
-      f.pull_y[s] = ke * (sy + r10 * r0 + r11 * r1 + r12 * r2) + by;
-      f.pull_z[s] = ke * (sz + r20 * r0 + r21 * r1 + r22 * r2) + bz;
+      f.pull_x[s] = ke * (sx + R[0] * r0 + R[1] * r1 + R[2] * r2) + bx;
+      f.pull_y[s] = ke * (sy + R[3] * r0 + R[4] * r1 + R[5] * r2) + by;
+      f.pull_z[s] = ke * (sz + R[6] * r0 + R[7] * r1 + R[8] * r2) + bz;
     }
   }
 };
