@@ -107,14 +107,13 @@ class ShapeMatchingSkin {
     for (const auto& list : of_point) entries_ = std::max(entries_, static_cast<int>(list.size()));
     slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np), static_cast<index>(ns));
     k_sum_.assign(static_cast<std::size_t>(np), 0), d_sum_.assign(static_cast<std::size_t>(np), 0);
-    share_.assign(static_cast<std::size_t>(np), 0), weight_.assign(ns, 0);
+    share_.assign(static_cast<std::size_t>(np), 0);
     for (index i = 0; i < np; ++i) {
       const auto& list = of_point[static_cast<std::size_t>(i)];
       for (std::size_t j = 0; j < list.size(); ++j) {
         const index k = list[j], e = k % ne;
         slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] = k;
         k_sum_[i] += spec_.stiffness[e], d_sum_[i] += spec_.damping[e];
-        weight_[k] = S(1) / S(list.size());
       }
       if (!list.empty()) share_[i] = S(1) / S(list.size());
     }
@@ -242,7 +241,7 @@ class ShapeMatchingSkin {
     });
     const index ne = element_count();
     const index* verts = verts_.data();
-    const S *rx = rx_.data(), *ry = ry_.data(), *rz = rz_.data(), *w = weight_.data(), *k = spec_.stiffness.data();
+    const S *rx = rx_.data(), *ry = ry_.data(), *rz = rz_.data(), *share = share_.data(), *k = spec_.stiffness.data();
     const S *qw = qw_.data(), *qx = qx_.data(), *qy = qy_.data(), *qz = qz_.data();
     e.elastic = reduce(exec, ne, S(0), [=](index el) {
       vec3 c = vec3::Zero();
@@ -252,7 +251,7 @@ class ShapeMatchingSkin {
       S sum = 0;
       for (int l = 0; l < nv; ++l) {
         const index s = l * ne + el;
-        sum += w[s] * (c + R * vec3(rx[s], ry[s], rz[s]) - x.get(verts[s])).squaredNorm();
+        sum += share[verts[s]] * (c + R * vec3(rx[s], ry[s], rz[s]) - x.get(verts[s])).squaredNorm();
       }
       return S(0.5) * k[el] * sum;
     });
@@ -302,9 +301,9 @@ class ShapeMatchingSkin {
 
  private:
   SkinSpec<S> spec_;
-  // per slot (8 per element, slot-major): point index, rest offset and the gather weight 1/|E_i|
+  // per slot (8 per element, slot-major): point index and rest offset
   std::vector<index> verts_;
-  std::vector<S> rx_, ry_, rz_, weight_;
+  std::vector<S> rx_, ry_, rz_;
   // per point: its slots, padded to entries_ (slot-major), and K_i, D_i, 1/|E_i|
   int entries_ = 0;
   std::vector<index> slot_;
