@@ -174,10 +174,7 @@ std::vector<MuscleSpec<S>> knee_muscles(const Skeleton<S>& sk, index segments = 
 /// r = sqrt(m / (rho pi L)) with muscle density rho = 1060 kg/m^3 (Mendez & Keys 1960).
 template <class S>
 std::vector<SurfaceSpec<S>> knee_muscle_surfaces(const Skeleton<S>& sk, index ring_vertices = 12) {
-  std::vector<Pose<S>> poses(static_cast<std::size_t>(sk.bone_count()));
-  std::vector<S> theta(static_cast<std::size_t>(sk.dof_count())), rate(theta.size(), S(0));
-  sk.initial_state(theta.data(), rate.data());
-  sk.forward(theta.data(), rate.data(), poses.data());
+  const std::vector<Pose<S>> poses = sk.initial_poses();
   std::vector<SurfaceSpec<S>> out;
   for (const KneeMuscle<S>& km : knee_muscle_table<S>()) {
     const S length = (poses[sk.bone_index(km.origin_bone)].point(km.origin) -
@@ -220,10 +217,7 @@ template <class S>
 class MuscleReach {
  public:
   MuscleReach(const Skeleton<S>& sk, SpringMuscle<S> muscles) : muscles_(std::move(muscles)) {
-    std::vector<Pose<S>> poses(static_cast<std::size_t>(sk.bone_count()));
-    std::vector<S> theta(static_cast<std::size_t>(sk.dof_count())), rate(theta.size(), S(0));
-    sk.initial_state(theta.data(), rate.data());
-    sk.forward(theta.data(), rate.data(), poses.data());
+    const std::vector<Pose<S>> poses = sk.initial_poses();
     muscles_.bind(sk);
     const auto n = static_cast<std::size_t>(muscles_.point_count());
     x_.assign(3 * n, S(0)), v_.assign(3 * n, S(0));

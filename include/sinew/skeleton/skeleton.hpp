@@ -153,6 +153,15 @@ class Skeleton {
     }
   }
 
+  /// The bones' poses (and velocities) at the initial state.
+  std::vector<Pose<S>> initial_poses() const {
+    std::vector<Pose<S>> poses(static_cast<std::size_t>(bone_count()));
+    std::vector<S> theta(static_cast<std::size_t>(dof_count())), rate(theta.size(), S(0));
+    initial_state(theta.data(), rate.data());
+    forward(theta.data(), rate.data(), poses.data());
+    return poses;
+  }
+
   /// Angle and rate of joint j for the generalised state (theta, dtheta).
   std::pair<S, S> joint_state(index j, const S* theta, const S* dtheta) const {
     const Joint& jt = joints_[static_cast<std::size_t>(j)];
