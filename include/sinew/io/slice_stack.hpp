@@ -2,10 +2,12 @@
 // tissues and the slice images (binary PGM) or one NRRD volume; loaded and checked.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
@@ -57,20 +59,10 @@ struct SliceStack {
   }
 };
 
-inline const char* kind_name(TissueKind k) {
-  switch (k) {
-    case TissueKind::bone:
-      return "bone";
-    case TissueKind::muscle:
-      return "muscle";
-    case TissueKind::fat:
-      return "fat";
-    case TissueKind::skin:
-      return "skin";
-    default:
-      return "background";
-  }
-}
+/// The manifest's names of the tissue kinds, in the order of TissueKind.
+inline constexpr const char* kind_names[] = {"background", "bone", "muscle", "fat", "skin"};
+
+inline const char* kind_name(TissueKind k) { return kind_names[static_cast<int>(k)]; }
 
 /// Parses a manifest; throws InvalidInput naming the file and line of the first problem.
 inline Manifest read_manifest(const std::filesystem::path& path) {
@@ -107,19 +99,10 @@ inline Manifest read_manifest(const std::filesystem::path& path) {
       if (!(s >> kind)) throw InvalidInput(where + "label " + std::to_string(value) + " needs a tissue kind");
       LabelInfo info;
       info.line = line_no;
-      if (kind == "background") {
-        info.kind = TissueKind::background;
-      } else if (kind == "bone") {
-        info.kind = TissueKind::bone;
-      } else if (kind == "muscle") {
-        info.kind = TissueKind::muscle;
-      } else if (kind == "fat") {
-        info.kind = TissueKind::fat;
-      } else if (kind == "skin") {
-        info.kind = TissueKind::skin;
-      } else {
+      const auto* named = std::find(std::begin(kind_names), std::end(kind_names), kind);
+      if (named == std::end(kind_names))
         throw InvalidInput(where + "tissue kind '" + kind + "' is not background, bone, muscle, fat or skin");
-      }
+      info.kind = static_cast<TissueKind>(named - std::begin(kind_names));
       s >> name;
       if ((info.kind == TissueKind::bone || info.kind == TissueKind::muscle) && name.empty())
         throw InvalidInput(where + "a " + kind + " label needs a name (e.g. femur, biceps_femoris_long)");
