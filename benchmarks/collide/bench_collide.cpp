@@ -111,7 +111,7 @@ void BM_KneeFlexion(benchmark::State& state) {
     auto& m = scene.template tissue<0>();
     state.ResumeTiming();
     while (scene.time() < duration) {
-      const S a = 0.7 * std::clamp((scene.time() - 0.2) / 1.0, 0.0, 1.0);
+      const S a = sinew::model::flexor_activation(scene.time(), 0.7);
       m.set_activation(0, a);
       m.set_activation(1, a);
       scene.step();

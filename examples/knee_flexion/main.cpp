@@ -105,12 +105,6 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-/// Activation of the flexors: off for 0.2 s, a linear ramp to the peak over 1 s, then held.
-S flexor_activation(S t, S peak) {
-  const S ramp = std::clamp((t - 0.2) / 1.0, 0.0, 1.0);
-  return peak * ramp;
-}
-
 /// The flexion with the collision rule Rule; returns the exit code.
 template <class Rule>
 int run(const Args& args) {
@@ -167,7 +161,7 @@ int run(const Args& args) {
   report();
   S max_angle = 0;
   for (sinew::index s = 1; s <= steps; ++s) {
-    for (sinew::index f : flexors) m.set_activation(f, flexor_activation(scene.time(), args.activation));
+    for (sinew::index f : flexors) m.set_activation(f, sinew::model::flexor_activation(scene.time(), args.activation));
     scene.step();
     max_angle = std::max(max_angle, scene.joint_angle(knee));
     if (s % every == 0) report();

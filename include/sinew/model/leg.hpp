@@ -303,6 +303,13 @@ struct KneeModel {
   ShapeMatchingSkin<S> fat;
 };
 
+/// The knee flexion's activation of the flexors at time t [s]: off for 0.2 s, a linear ramp to
+/// `peak` over 1 s, then held (examples/knee_flexion, and the benchmark of its run).
+template <class S>
+S flexor_activation(S t, S peak) {
+  return peak * std::clamp((t - S(0.2)) / S(1.0), S(0), S(1));
+}
+
 /// The default knee model: leg_skeleton, knee_muscles with knee_muscle_surfaces, and leg_fat.
 template <class S>
 KneeModel<S> knee_model(const LegOptions<S>& leg = {}, const FatOptions<S>& fat = {}) {
