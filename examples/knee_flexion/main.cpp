@@ -1,13 +1,17 @@
-// The paper's experiment: the biceps femoris contracts and flexes the knee while the four heads
-// of the quadriceps stay passive and stretch, inside a shape-matching fat lattice kept out of
-// the muscles by closest-point projection. Prints a table with the diagnostics, writes CSV.
+// The paper's experiment end to end: the leg phantom's slices (or your own) are loaded, the knee
+// model is built from them, the biceps femoris contracts and flexes the knee while the four heads
+// of the quadriceps stay passive and are deformed by the motion and by the fat. Prints a table of
+// diagnostics and a summary, writes CSV.
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,35 +20,57 @@
 namespace {
 
 using S = double;
-template <class Rule>
-using KneeScene =
-    sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
+using Clock = std::chrono::steady_clock;
 
 struct Args {
+  std::string input;   // manifest or folder; empty: generate the phantom
   S duration = 3.0;    // [s]
-  S dt = 2e-4;         // [s]
-  S activation = 0.7;  // peak activation of the biceps femoris
+  S dt = 5e-4;         // [s]
+  S activation = 0.85;  // peak activation of the biceps femoris
   S report = 0.1;      // table interval [s]
   std::string out = "out/knee";
-  std::string collision = "projection";  // or "full", "none"
-  sinew::model::FatOptions<S> fat;       // the fat lattice
+  std::string integrator = "semi-implicit";
+  std::string collision = "projection";
+  int threads = 1;
+  sinew::model::SliceModelOptions<S> model;
+  Args() {
+    model.fat.rays = 16;
+    model.fat.ring_spacing = 0.02;
+  }
 };
 
 void usage() {
   std::puts(
-      "knee_flexion [options]\n"
-      "  --duration S     simulated time in seconds (default 3)\n"
-      "  --dt S           time step in seconds (default 2e-4)\n"
-      "  --activation A   peak activation of the biceps femoris, in [0, 1] (default 0.7)\n"
-      "  --report S       interval of the printed table in seconds (default 0.1)\n"
-      "  --out DIR        output folder for knee_flexion.csv (default out/knee)\n"
-      "  --collision R    projection (the paper's closest-point rule, default), full (swept\n"
-      "                   point-triangle tests, muscle-muscle and muscle-bone contact) or none\n"
-      "  --rays N         fat lattice: points per ring around the leg (default 24)\n"
-      "  --ring-spacing S fat lattice: distance between rings in metres (default 0.01)\n"
-      "  --layers N       fat lattice: elements through the thickness (default 1)\n"
-      "  --knee-stiffness K  fat element stiffness within the knee band in N/m (default 600)\n"
-      "  --help           this text");
+      "knee_flexion [options]: the knee flexion of the paper, from labelled slices\n"
+      "\n"
+      "Input and model\n"
+      "  --input PATH       a slice-stack manifest (docs/slices.md), or a folder holding\n"
+      "                     manifest.txt; it names PGM/PNG slices or one NRRD volume. Default:\n"
+      "                     the built-in leg phantom, written to OUT/phantom and read back\n"
+      "  --slices N         slices kept for the lattices, spread evenly (default: every n-th\n"
+      "                     slice, n = ring spacing / slice spacing)\n"
+      "  --ring-spacing S   distance between kept slices in metres when --slices is not given\n"
+      "                     (default 0.02)\n"
+      "  --rays N           fat rays around the leg from the bone's centre (default 16)\n"
+      "  --muscle-rays N    polygon vertices per muscle ring (default 12)\n"
+      "  --segments N       springs per muscle (default 8)\n"
+      "  --layers N         fat elements through the thickness (default 1)\n"
+      "  --knee-stiffness K fat element stiffness within the knee band in N/m (default 600)\n"
+      "\n"
+      "Run\n"
+      "  --duration S       simulated time in seconds (default 3)\n"
+      "  --dt S             time step in seconds (default 5e-4)\n"
+      "  --integrator I     semi-implicit (symplectic Euler, default), explicit-euler (the\n"
+      "                     paper's), verlet (velocity Verlet) or rk4\n"
+      "  --collision R      projection (the paper's closest-point rule, default), full (swept\n"
+      "                     point-triangle tests, muscle-muscle and muscle-bone contact) or none\n"
+      "  --activation A     peak activation of the biceps femoris, in [0, 1] (default 0.85)\n"
+      "  --threads N        OpenMP threads (default 1)\n"
+      "\n"
+      "Output\n"
+      "  --out DIR          output folder for knee_flexion.csv (default out/knee)\n"
+      "  --report S         interval of the printed table in seconds (default 0.1)\n"
+      "  --help             this text");
 }
 
 Args parse(int argc, char** argv) {
@@ -71,33 +97,53 @@ Args parse(int argc, char** argv) {
     };
     auto positive = [](double d) { return d > 0; };
     auto count = [](double d) { return d >= 1 && d == std::floor(d) && d < 1e6; };
+    auto rays = [](double d) { return d >= 3 && d == std::floor(d) && d < 1e4; };
+    auto choice = [&](std::initializer_list<const char*> names) {
+      const std::string v = value();
+      std::string list;
+      for (const char* n : names) {
+        if (v == n) return v;
+        list += std::string(list.empty() ? "" : ", ") + n;
+      }
+      throw sinew::InvalidInput("knee_flexion: " + k + " takes " + list + ", not '" + v + "'");
+    };
     if (k == "--help" || k == "-h") {
       usage();
       std::exit(0);
+    } else if (k == "--input") {
+      a.input = value();
+    } else if (k == "--slices") {
+      a.model.slices = int(number([](double d) { return d >= 2 && d == std::floor(d) && d < 1e5; },
+                                  "a whole number of at least 2"));
+    } else if (k == "--ring-spacing") {
+      a.model.fat.ring_spacing = number(positive, "a positive distance");
+    } else if (k == "--rays") {
+      a.model.fat.rays = sinew::index(number(rays, "a whole number of at least 3"));
+    } else if (k == "--muscle-rays") {
+      a.model.muscle_rays = sinew::index(number(rays, "a whole number of at least 3"));
+    } else if (k == "--segments") {
+      a.model.segments = sinew::index(number(count, "a whole number of at least 1"));
+    } else if (k == "--layers") {
+      a.model.fat.layers = sinew::index(number(count, "a whole number of at least 1"));
+    } else if (k == "--knee-stiffness") {
+      a.model.fat.knee_stiffness = number(positive, "a positive stiffness");
     } else if (k == "--duration") {
       a.duration = number(positive, "a positive time");
     } else if (k == "--dt") {
       a.dt = number(positive, "a positive time step");
+    } else if (k == "--integrator") {
+      a.integrator = choice({"semi-implicit", "explicit-euler", "verlet", "rk4"});
+    } else if (k == "--collision") {
+      a.collision = choice({"projection", "full", "none"});
     } else if (k == "--activation") {
       a.activation = number([](double d) { return d >= 0 && d <= 1; }, "an activation in [0, 1]");
-    } else if (k == "--report") {
-      a.report = number(positive, "a positive interval");
-    } else if (k == "--rays") {
-      a.fat.rays = static_cast<sinew::index>(
-          number([](double d) { return d >= 3 && d == std::floor(d) && d < 1e4; }, "a whole number of at least 3"));
-    } else if (k == "--ring-spacing") {
-      a.fat.ring_spacing = number(positive, "a positive distance");
-    } else if (k == "--layers") {
-      a.fat.layers = static_cast<sinew::index>(number(count, "a whole number of at least 1"));
-    } else if (k == "--knee-stiffness") {
-      a.fat.knee_stiffness = number(positive, "a positive stiffness");
+    } else if (k == "--threads") {
+      a.threads = int(number([](double d) { return d >= 1 && d == std::floor(d) && d <= 1024; },
+                             "a whole number of at least 1"));
     } else if (k == "--out") {
       a.out = value();
-    } else if (k == "--collision") {
-      a.collision = value();
-      if (a.collision != "projection" && a.collision != "full" && a.collision != "none")
-        throw sinew::InvalidInput("knee_flexion: --collision takes projection, full or none, not '" + a.collision +
-                                  "'");
+    } else if (k == "--report") {
+      a.report = number(positive, "a positive interval");
     } else {
       throw sinew::InvalidInput("knee_flexion: unknown option " + k + " (see --help)");
     }
@@ -105,24 +151,46 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-/// The flexion with the collision rule Rule; returns the exit code.
-template <class Rule>
-int run(const Args& args) {
-  // the default leg and its six muscles
-  sinew::model::KneeModel<S> model = sinew::model::knee_model<S>({}, args.fat);
-  std::printf("fat lattice: %ld points, %ld elements\n", long(model.fat.point_count()),
-              long(model.fat.element_count()));
+/// The slice stack: the given manifest (or folder's manifest.txt), or the phantom written to
+/// OUT/phantom and read back through the same loader.
+sinew::io::SliceStack load_input(const Args& a, std::string& source) {
+  std::filesystem::path manifest = a.input;
+  if (a.input.empty()) {
+    manifest = sinew::io::write_slice_stack(sinew::model::leg_phantom(), std::filesystem::path(a.out) / "phantom");
+    source = "leg phantom, written to " + manifest.string();
+  } else {
+    if (std::filesystem::is_directory(manifest)) manifest /= "manifest.txt";
+    source = manifest.string();
+  }
+  return sinew::io::load_slice_stack(manifest);
+}
+
+/// What the summary reports.
+struct Outcome {
+  S max_angle = 0, worst_ratio = 1, worst_muscle = 0, max_penetration = 0;
+  S peak_force[2] = {0, 0};
+  sinew::index worst_inverted = 0, steps = 0;
+  Clock::time_point start{};
+  double wall = -1;  ///< [s]; < 0 while running
+};
+
+/// The flexion with integrator I and collision rule Rule; returns the exit code.
+template <class I, class Rule>
+int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out) {
+  using Scene = sinew::Scene<I, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
-  options.check_interval = 10;  // energy and NaN checks every 10 steps (2 ms)
-  KneeScene<Rule> scene(model.skeleton, options, model.muscles, model.fat);
+  options.check_interval = 10;  // energy and NaN checks every 10 steps
+  sinew::OpenMP exec;
+  exec.threads = args.threads;
+  if (args.threads > 1) exec.serial_below = 1024;  // the knee's passes are a few thousand points
+  Scene scene(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
 
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
   auto& m = scene.template tissue<0>();
-  std::vector<sinew::index> flexors = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+  const sinew::index flexors[2] = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
 
-  std::filesystem::create_directories(args.out);
   const std::string csv_path = args.out + "/knee_flexion.csv";
   std::ofstream csv(csv_path);
   csv << "time_s,knee_angle_deg,knee_velocity_deg_s,knee_muscle_torque_Nm";
@@ -133,8 +201,6 @@ int run(const Args& args) {
 
   std::printf("%7s %9s %9s %8s %8s %8s %8s %8s %5s %9s %8s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]",
               "RF[N]", "VL[N]", "worstV", "inv", "pen[mm]", "musV");
-  sinew::index worst_inverted = 0;
-  S worst_ratio = 1, worst_muscle = 0;
   auto report = [&]() {
     const auto x = scene.template positions<0>();
     const auto v = scene.template velocities<0>();
@@ -150,41 +216,105 @@ int run(const Args& args) {
     std::printf("%7.3f %9.2f %9.3f %8.1f %8.1f %8.1f %8.1f %8.3f %5ld %9.3f %8.4f\n", scene.time(), angle, tau,
                 m.tension(x, v, 0), m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3), d.worst_volume_ratio,
                 long(d.inverted), d.max_penetration * 1e3, std::abs(*vmin - 1) > std::abs(*vmax - 1) ? *vmin : *vmax);
-    worst_inverted = std::max(worst_inverted, d.inverted);
-    worst_ratio = std::min(worst_ratio, d.worst_volume_ratio);
-    worst_muscle = std::max({worst_muscle, std::abs(*vmin - 1), std::abs(*vmax - 1)});
+    out.worst_inverted = std::max(out.worst_inverted, d.inverted);
+    out.worst_ratio = std::min(out.worst_ratio, d.worst_volume_ratio);
+    out.worst_muscle = std::max({out.worst_muscle, std::abs(*vmin - 1), std::abs(*vmax - 1)});
+    out.max_penetration = std::max(out.max_penetration, d.max_penetration);
+    for (int f = 0; f < 2; ++f) out.peak_force[f] = std::max(out.peak_force[f], m.tension(x, v, flexors[f]));
   };
 
-  // step, setting the activation before each step, and report at fixed intervals
+  // step, setting the activation before each step; report at fixed intervals; show progress on
+  // stderr about once a second (in place on a terminal, a line each on a pipe)
   const auto steps = static_cast<sinew::index>(std::llround(args.duration / args.dt));
   const auto every = std::max<sinew::index>(1, static_cast<sinew::index>(std::llround(args.report / args.dt)));
+  const bool tty = isatty(STDERR_FILENO) != 0;
   report();
-  S max_angle = 0;
+  const Clock::time_point start = out.start = Clock::now();
+  Clock::time_point shown = start;
   for (sinew::index s = 1; s <= steps; ++s) {
     for (sinew::index f : flexors) m.set_activation(f, sinew::model::flexor_activation(scene.time(), args.activation));
     scene.step();
-    max_angle = std::max(max_angle, scene.joint_angle(knee));
+    out.steps = s;
+    out.max_angle = std::max(out.max_angle, scene.joint_angle(knee));
     if (s % every == 0) report();
+    const Clock::time_point now = Clock::now();
+    if (now - shown > std::chrono::seconds(1) || (s == steps && tty)) {
+      shown = now;
+      const double wall = std::chrono::duration<double>(now - start).count();
+      std::fprintf(stderr, "%s%5.1f %%  %8.0f steps/s  %6.2f x real time%s", tty ? "\r" : "", 100.0 * double(s) / double(steps),
+                   double(s) / wall, double(s) * args.dt / wall, tty ? "" : "\n");
+    }
   }
-  std::printf(
-      "peak knee flexion %.1f deg; worst fat element volume ratio %.3f; most inverted elements at a report %ld;\n"
-      "largest muscle volume change %.2f %%; table written to %s\n",
-      max_angle * 180 / M_PI, worst_ratio, long(worst_inverted), 100 * worst_muscle, csv_path.c_str());
+  if (tty) std::fputc('\n', stderr);
+  out.wall = std::chrono::duration<double>(Clock::now() - start).count();
+  std::printf("table written to %s\n", csv_path.c_str());
   return 0;
+}
+
+template <class I>
+int with_rule(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out) {
+  if (a.collision == "full") return run<I, sinew::FullCollision>(a, model, out);
+  if (a.collision == "none") return run<I, sinew::NoCollision>(a, model, out);
+  return run<I, sinew::ClosestPointProjection>(a, model, out);
+}
+
+int dispatch(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out) {
+  if (a.integrator == "explicit-euler") return with_rule<sinew::ExplicitEuler>(a, model, out);
+  if (a.integrator == "verlet") return with_rule<sinew::VelocityVerlet>(a, model, out);
+  if (a.integrator == "rk4") return with_rule<sinew::RK4>(a, model, out);
+  return with_rule<sinew::SemiImplicitEuler>(a, model, out);
+}
+
+void summary(const Args& a, const std::string& source, const sinew::io::SliceStack& st,
+             const sinew::model::KneeModel<S>& model, const Outcome& o, bool complete) {
+  const double wall = o.wall >= 0 ? o.wall : std::chrono::duration<double>(Clock::now() - o.start).count();
+  std::printf("\n== knee flexion: summary ==\n");
+  std::printf("slices     %s: %d x %d pixels x %d slices, spacing %.4g x %.4g x %.4g m\n", source.c_str(), st.size[0],
+              st.size[1], st.size[2], st.manifest.spacing[0], st.manifest.spacing[1], st.manifest.spacing[2]);
+  std::printf("model      fat %ld points, %ld elements (%ld rays); muscles:", long(model.fat.point_count()),
+              long(model.fat.element_count()), long(a.model.fat.rays));
+  for (sinew::index i = 0; i < model.muscles.muscle_count(); ++i)
+    std::printf("%s %s %.0f g", i ? "," : "", model.muscles.muscle(i).name.c_str(), 1e3 * model.muscles.muscle(i).mass);
+  std::printf("\nrun        %s, %s rule, dt %.3g s, %ld of %ld steps, %d thread%s\n", a.integrator.c_str(),
+              a.collision.c_str(), a.dt, long(o.steps), long(std::llround(a.duration / a.dt)), a.threads,
+              a.threads > 1 ? "s" : "");
+  std::printf("speed      %.2f s wall, %.0f steps/s, %.2f x real time\n", wall, double(o.steps) / wall,
+              double(o.steps) * a.dt / wall);
+  std::printf("knee       peak flexion %.1f deg; peak biceps femoris force %.0f N (long), %.0f N (short)\n",
+              o.max_angle * 180 / M_PI, o.peak_force[0], o.peak_force[1]);
+  std::printf("volumes    largest muscle volume change %.2f %%; worst fat element volume ratio %.3f\n",
+              100 * o.worst_muscle, o.worst_ratio);
+  std::printf("skin       most inverted fat elements at a report %ld; deepest fat point in a muscle %.3f mm\n",
+              long(o.worst_inverted), 1e3 * o.max_penetration);
+  std::printf("output     %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
 }
 
 }  // namespace
 
-int main(int argc, char** argv) try {
-  const Args args = parse(argc, argv);
-  std::printf("collision rule: %s\n", args.collision.c_str());
-  if (args.collision == "full") return run<sinew::FullCollision>(args);
-  if (args.collision == "none") return run<sinew::NoCollision>(args);
-  return run<sinew::ClosestPointProjection>(args);
-} catch (const sinew::Unstable& e) {
-  std::fprintf(stderr, "%s\nThe table holds the rows before the failure.\n", e.what());
-  return 2;
-} catch (const std::exception& e) {
-  std::fprintf(stderr, "%s\n", e.what());
-  return 1;
+int main(int argc, char** argv) {
+  Args args;
+  std::string source;
+  sinew::io::SliceStack stack;
+  std::optional<sinew::model::KneeModel<S>> model;
+  Outcome out;
+  try {
+    args = parse(argc, argv);
+    std::filesystem::create_directories(args.out);
+    stack = load_input(args, source);
+    model.emplace(sinew::model::knee_model_from_slices<S>(stack, {}, args.model));
+    std::printf("model from %s: fat lattice %ld points, %ld elements; %s, %s rule\n", source.c_str(),
+                long(model->fat.point_count()), long(model->fat.element_count()), args.integrator.c_str(),
+                args.collision.c_str());
+    const int code = dispatch(args, *model, out);
+    summary(args, source, stack, *model, out, true);
+    return code;
+  } catch (const sinew::Unstable& e) {
+    std::fprintf(stderr, "\n%s\nStopped at step %ld (t = %.4f s); the table holds the rows before the failure.\n",
+                 e.what(), long(out.steps), double(out.steps) * args.dt);
+    if (model) summary(args, source, stack, *model, out, false);
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  }
 }

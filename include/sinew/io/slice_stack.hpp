@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -33,6 +35,7 @@ struct LabelInfo {
 ///
 ///     sinew-slices 1
 ///     spacing 0.001 0.001 0.005          # x, y within a slice and z between slices [m]
+///     origin -0.12 0.12 -0.06            # optional: where the top slice's corner lies [m]
 ///     label 0 background
 ///     label 1 bone femur
 ///     label 4 muscle biceps_femoris_long
@@ -44,6 +47,9 @@ struct Manifest {
   std::filesystem::path path;  ///< the manifest file; image paths are relative to its folder
   int version = 0;
   std::array<double, 3> spacing{0, 0, 0};
+  /// World position [m] of the top-left corner of the first (top) slice; image x runs along
+  /// world +x, image rows (y down) along world -y, and slices downwards along world -z.
+  std::array<double, 3> origin{0, 0, 0};
   std::map<int, LabelInfo> labels;
   std::vector<std::filesystem::path> slices;
   std::filesystem::path volume;
@@ -92,6 +98,11 @@ inline Manifest read_manifest(const std::filesystem::path& path) {
         throw InvalidInput(where + "spacing needs three positive numbers in metres (x, y, z)");
       m.spacing = {x, y, z};
       spacing_line = line_no;
+    } else if (key == "origin") {
+      double x = 0, y = 0, z = 0;
+      if (!(s >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || (s >> extra))
+        throw InvalidInput(where + "origin needs three finite numbers in metres (x, y, z)");
+      m.origin = {x, y, z};
     } else if (key == "label") {
       int value = -1;
       std::string kind, name;
@@ -124,7 +135,7 @@ inline Manifest read_manifest(const std::filesystem::path& path) {
       if (!(s >> file)) throw InvalidInput(where + "volume needs a file name");
       m.volume = dir / file;
     } else {
-      throw InvalidInput(where + "unknown statement '" + key + "' (sinew-slices, spacing, label, slice, volume)");
+      throw InvalidInput(where + "unknown statement '" + key + "' (sinew-slices, spacing, origin, label, slice, volume)");
     }
   }
   const std::string who = path.string() + ": ";
@@ -187,6 +198,42 @@ inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
       throw InvalidInput(m.path.string() + ": line " + std::to_string(info.line) + ": label " + std::to_string(label) +
                          " (" + kind_name(info.kind) + " " + info.name + ") appears in no slice");
   return st;
+}
+
+/// Writes `stack` to `folder` as the loader reads it: one binary PGM a slice (slice_000.pgm, ...)
+/// and manifest.txt naming them (its slice and volume fields are ignored). Returns the manifest's
+/// path. Every file goes to a temporary name first and is renamed when whole.
+inline std::filesystem::path write_slice_stack(const SliceStack& stack, const std::filesystem::path& folder) {
+  sinew::detail::require(stack.size[0] > 0 && stack.size[1] > 0 && stack.size[2] > 0 &&
+                      stack.labels.size() == std::size_t(stack.size[0]) * std::size_t(stack.size[1]) *
+                                                 std::size_t(stack.size[2]),
+                  "write_slice_stack: the labels do not match the stack's size");
+  std::filesystem::create_directories(folder);
+  const Manifest& m = stack.manifest;
+  std::ostringstream out;
+  out.precision(17);
+  out << "sinew-slices 1\n"
+      << "spacing " << m.spacing[0] << ' ' << m.spacing[1] << ' ' << m.spacing[2] << "    # metres: x, y, z\n"
+      << "origin " << m.origin[0] << ' ' << m.origin[1] << ' ' << m.origin[2] << "    # top slice's corner\n";
+  for (const auto& [label, info] : m.labels) {
+    out << "label " << label << ' ' << kind_name(info.kind);
+    if (info.kind == TissueKind::bone || info.kind == TissueKind::muscle) out << ' ' << info.name;
+    out << '\n';
+  }
+  const std::size_t per_slice = std::size_t(stack.size[0]) * std::size_t(stack.size[1]);
+  for (int z = 0; z < stack.size[2]; ++z) {
+    char name[32];
+    std::snprintf(name, sizeof name, "slice_%03d.pgm", z);
+    Image img{stack.size[0], stack.size[1], {}};
+    img.pixels.assign(stack.labels.begin() + std::ptrdiff_t(std::size_t(z) * per_slice),
+                      stack.labels.begin() + std::ptrdiff_t(std::size_t(z + 1) * per_slice));
+    write_pgm(folder / name, img);
+    out << "slice " << name << '\n';
+  }
+  const std::string text = out.str();
+  const std::filesystem::path path = folder / "manifest.txt";
+  write_bytes(path, std::vector<std::uint8_t>(text.begin(), text.end()));
+  return path;
 }
 
 }  // namespace sinew::io

@@ -58,11 +58,11 @@ template <class S>
 SkinSpec<S> layered_lattice(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
                             const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& outer, index layers) {
   const index R = static_cast<index>(inner.size());
-  detail::require(R >= 2 && outer.size() == inner.size(), "layered_lattice: needs two or more rings, inner and outer");
+  sinew::detail::require(R >= 2 && outer.size() == inner.size(), "layered_lattice: needs two or more rings, inner and outer");
   const index K = static_cast<index>(inner[0].size());
-  detail::require(K >= 3 && layers >= 1, "layered_lattice: needs 3 or more rays and 1 or more layers");
+  sinew::detail::require(K >= 3 && layers >= 1, "layered_lattice: needs 3 or more rays and 1 or more layers");
   for (index r = 0; r < R; ++r)
-    detail::require(static_cast<index>(inner[r].size()) == K && static_cast<index>(outer[r].size()) == K,
+    sinew::detail::require(static_cast<index>(inner[r].size()) == K && static_cast<index>(outer[r].size()) == K,
                     "layered_lattice: ring " + std::to_string(r) + " does not have " + std::to_string(K) +
                         " inner and outer points");
   SkinSpec<S> s;

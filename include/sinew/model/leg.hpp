@@ -147,6 +147,14 @@ std::vector<KneeMuscle<S>> knee_muscle_table() {
   };
 }
 
+/// The damper of each spring of a chain of `segments` springs (whole-muscle stiffness k_m, mass
+/// m split over segments + 1 points) for the damping ratio zeta of one spring with one point:
+/// D = 2 zeta sqrt(k m_p), k = segments k_m, m_p = m / (segments + 1).
+template <class S>
+S spring_damping(S stiffness, S mass, index segments, S zeta) {
+  return S(2) * zeta * std::sqrt(S(segments) * stiffness * mass / S(segments + 1));
+}
+
 /// Spring-chain specs of the six knee muscles on `sk` (a skeleton from leg_skeleton), with
 /// `segments` springs each and the damping ratio `zeta` of each spring with its end point.
 template <class S>
@@ -161,9 +169,7 @@ std::vector<MuscleSpec<S>> knee_muscles(const Skeleton<S>& sk, index segments = 
     m.mass = km.mass;
     m.stiffness = km.stiffness;
     m.max_force = km.max_force;
-    // D = 2 zeta sqrt(k m) for one spring and one point
-    const S k = S(segments) * km.stiffness, pm = km.mass / S(segments + 1);
-    m.damping = S(2) * zeta * std::sqrt(k * pm);
+    m.damping = spring_damping(km.stiffness, km.mass, segments, zeta);
     out.push_back(m);
   }
   return out;
@@ -210,12 +216,13 @@ struct FatOptions {
   S min_thickness = S(0.01);
 };
 
-/// The distance from the leg's axis (x = y = 0) at which the ray at height z and angle th
-/// leaves the last muscle surface of `muscles` (0 where it meets none), with the muscles at rest
-/// on skeleton sk.
+/// Where rays leave the muscles at rest: the distance from `centre` at which the ray in the
+/// horizontal plane at angle th leaves the last muscle surface of `muscles` (0 where it meets
+/// none), with the muscles at rest on skeleton sk.
 template <class S>
 class MuscleReach {
  public:
+  using vec3 = Eigen::Matrix<S, 3, 1>;
   MuscleReach(const Skeleton<S>& sk, SpringMuscle<S> muscles) : muscles_(std::move(muscles)) {
     const std::vector<Pose<S>> poses = sk.initial_poses();
     muscles_.bind(sk);
@@ -224,25 +231,51 @@ class MuscleReach {
     const auto x = points_in_blocks(x_.data(), index(n)), v = points_in_blocks(v_.data(), index(n));
     muscles_.initial_state(poses.data(), x, v);
   }
-  S operator()(S z, S th, S far = S(0.3)) const {
-    using vec3 = Eigen::Matrix<S, 3, 1>;
+  S operator()(const vec3& centre, S th, S far = S(0.3)) const {
     const auto* surf = muscles_.surface();
     if (surf == nullptr) return 0;
     // from far outside inwards: the first crossing that enters a muscle is the outermost
-    const vec3 c(0, 0, z), out = c + far * vec3(std::cos(th), std::sin(th), 0);
+    const vec3 out = centre + far * vec3(std::cos(th), std::sin(th), 0);
     S best = 2;
     for (const auto& t : surf->triangles()) {
-      const S tau = geometry::entering_crossing<S>(out, c, surf->vertices().get(t[0]), surf->vertices().get(t[1]),
-                                                   surf->vertices().get(t[2]));
+      const S tau = geometry::entering_crossing<S>(out, centre, surf->vertices().get(t[0]),
+                                                   surf->vertices().get(t[1]), surf->vertices().get(t[2]));
       if (tau >= 0 && tau < best) best = tau;
     }
     return best <= 1 ? far * (1 - best) : S(0);
   }
+  /// The muscles, bound and at rest.
+  const SpringMuscle<S>& muscles() const { return muscles_; }
 
  private:
   SpringMuscle<S> muscles_;
   std::vector<S> x_, v_;
 };
+
+/// Completes a layered_lattice of fat (rings at heights ring_z [m], downwards; o.layers layers):
+/// stiffness o.knee_stiffness for the elements within o.knee_band of the knee's height knee_z and
+/// o.stiffness elsewhere, masses from o.density, dampers from o.damping_ratio, and the inner
+/// points of ring r attached to bone ring_bone[r], except within the knee band, where they stay
+/// free.
+template <class S>
+void finish_fat(SkinSpec<S>& s, const std::vector<S>& ring_z, const std::vector<index>& ring_bone, S knee_z,
+                const FatOptions<S>& o) {
+  const index rings = static_cast<index>(ring_z.size()), L = o.layers;
+  const index K = static_cast<index>(s.points.size()) / (rings * (L + 1));
+  s.name = "fat";
+  s.stiffness.clear();
+  for (index r = 0; r + 1 < rings; ++r) {
+    const S zc = S(0.5) * (ring_z[std::size_t(r)] + ring_z[std::size_t(r + 1)]);
+    s.stiffness.insert(s.stiffness.end(), static_cast<std::size_t>(K * L),
+                       std::abs(zc - knee_z) < o.knee_band ? o.knee_stiffness : o.stiffness);
+  }
+  lump_masses(s, o.density);
+  damping_from_ratio(s, o.damping_ratio);
+  for (index r = 0; r < rings; ++r) {
+    if (std::abs(ring_z[std::size_t(r)] - knee_z) < o.knee_band || ring_bone[std::size_t(r)] < 0) continue;
+    for (index k = 0; k < K; ++k) s.attached.push_back({ring_bone[std::size_t(r)], layered_point(r, k, 0, K, L)});
+  }
+}
 
 /// The fat and skin of the leg as a lattice of rings (along the leg) x rays (around it) x
 /// layers (through the thickness), built at the rest pose of `sk` (a leg_skeleton). Inner
@@ -269,29 +302,21 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const Sp
     const S ri0 = radius(z, o.thigh_inner, o.shank_inner), ro0 = radius(z, o.thigh_outer, o.shank_outer);
     for (index k = 0; k < K; ++k) {
       const S th = S(2 * M_PI) * S(k) / S(K);
-      const S ri = reach ? std::max(ri0, (*reach)(z, th) + o.muscle_clearance) : ri0;
+      const S ri = reach ? std::max(ri0, (*reach)(vec3(0, 0, z), th) + o.muscle_clearance) : ri0;
       const S ro = std::max(ro0, ri + o.min_thickness);
       inner[std::size_t(r)].push_back(vec3(ri * std::cos(th), ri * std::sin(th), z));
       outer[std::size_t(r)].push_back(vec3(ro * std::cos(th), ro * std::sin(th), z));
     }
   }
   SkinSpec<S> s = layered_lattice<S>(inner, outer, L);
-  s.name = "fat";
-  // stiffer within the knee band; masses from the volume, dampers from the damping ratio
-  for (index r = 0; r + 1 < rings; ++r) {
-    const S zc = o.top - (S(r) + S(0.5)) * o.ring_spacing;
-    s.stiffness.insert(s.stiffness.end(), static_cast<std::size_t>(K * L),
-                       std::abs(zc - knee_z) < o.knee_band ? o.knee_stiffness : o.stiffness);
-  }
-  lump_masses(s, o.density);
-  damping_from_ratio(s, o.damping_ratio);
-  // the inner boundary rides on the bones, except across the knee
+  std::vector<S> ring_z;
+  std::vector<index> ring_bone;
   const index thigh = sk.bone_index(LegNames::thigh), shank = sk.bone_index(LegNames::shank);
   for (index r = 0; r < rings; ++r) {
-    const S z = o.top - S(r) * o.ring_spacing;
-    if (std::abs(z - knee_z) < o.knee_band) continue;
-    for (index k = 0; k < K; ++k) s.attached.push_back({z > knee_z ? thigh : shank, layered_point(r, k, 0, K, L)});
+    ring_z.push_back(o.top - S(r) * o.ring_spacing);
+    ring_bone.push_back(ring_z.back() > knee_z ? thigh : shank);
   }
+  finish_fat(s, ring_z, ring_bone, knee_z, o);
   return s;
 }
 

@@ -26,6 +26,11 @@ struct SurfaceSpec {
   /// Optional: one polygon per ring (segments + 1 of them, ring_vertices points each, counter-
   /// clockwise about the axis), in the ring's (n, b) frame [m]; overrides the ellipse.
   std::vector<std::vector<Eigen::Matrix<S, 2, 1>>> sections;
+  /// Optional: the rings in world coordinates at the rest pose (segments + 1 rings of
+  /// ring_vertices points, counter-clockwise about the axis), e.g. polygons from slices; each is
+  /// taken into its ring's rest (n, b) frame, its part along the axis dropped. Overrides
+  /// `sections` and the ellipse.
+  std::vector<std::vector<Eigen::Matrix<S, 3, 1>>> rest_rings;
   /// World direction of the first half-axis at rest; projected normal to the axis.
   Eigen::Matrix<S, 3, 1> reference = {1, 0, 0};
 };
@@ -59,7 +64,12 @@ class MuscleSurface {
       const std::string who = "muscle '" + chain(m).name + "' surface: ";
       const index rings = chain(m).segments + 1, K = sp.ring_vertices;
       detail::require(K >= 3, who + "needs at least 3 vertices per ring");
-      if (sp.sections.empty()) {
+      if (!sp.rest_rings.empty()) {
+        detail::require(static_cast<index>(sp.rest_rings.size()) == rings, who + "needs one rest ring per axis point");
+        for (const auto& ring : sp.rest_rings)
+          detail::require(static_cast<index>(ring.size()) == K, who + "every rest ring needs ring_vertices points");
+        sp.sections.assign(static_cast<std::size_t>(rings), std::vector<vec2>(static_cast<std::size_t>(K)));
+      } else if (sp.sections.empty()) {
         detail::require(sp.radius_a > 0 && sp.radius_b > 0, who + "radii must be > 0");
         std::vector<vec2> ellipse;
         for (index k = 0; k < K; ++k) {
@@ -95,6 +105,15 @@ class MuscleSurface {
       n0_local_.push_back(bone >= 0 ? vec3(poses[bone].R.transpose() * n0) : n0);
       n0_free_.push_back(n0);
       t0_free_.push_back(t0);
+      SurfaceSpec<S>& sp = specs_[static_cast<std::size_t>(m)];
+      if (!sp.rest_rings.empty())
+        walk_frames(axis, f, n, n0, [&](index i, const vec3& nrm, const vec3& b) {
+          const auto ui = static_cast<std::size_t>(i);
+          for (std::size_t k = 0; k < sp.rest_rings[ui].size(); ++k) {
+            const vec3 d = sp.rest_rings[ui][k] - axis.get(f + i);
+            sp.sections[ui][k] = vec2(d.dot(nrm), d.dot(b));
+          }
+        });
     }
     update(axis, poses);
     for (index m = 0; m < muscle_count(); ++m) rest_volume_.push_back(volume(m));
@@ -119,22 +138,16 @@ class MuscleSurface {
       nrm -= t * t.dot(nrm);
       nrm.normalize();
       if (bone < 0) n0_free_[um] = nrm, t0_free_[um] = t;
-      for (index i = 0; i <= n; ++i) {
-        // carry the frame along the axis, scale the section, place its vertices
-        if (i > 0) {
-          const vec3 ti = tangent(axis, f, n, i);
-          nrm = kernels::transport(nrm, t, ti);
-          t = ti;
-        }
-        const vec3 b = t.cross(nrm);
+      walk_frames(axis, f, n, nrm, [&](index i, const vec3& ni, const vec3& b) {
+        // scale the section, place its vertices
         const auto ui = static_cast<std::size_t>(i);
         const S s = kernels::volume_scale(ring_rest_[um][ui], ring[ui]);
         const vec3 c = axis.get(f + i);
         for (index k = 0; k < K; ++k) {
           const vec2& p = sp.sections[ui][static_cast<std::size_t>(k)];
-          out.set(v0 + i * K + k, vec3(c + s * (p(0) * nrm + p(1) * b)));
+          out.set(v0 + i * K + k, vec3(c + s * (p(0) * ni + p(1) * b)));
         }
-      }
+      });
       out.set(v0 + (n + 1) * K, axis.get(f));
       out.set(v0 + (n + 1) * K + 1, axis.get(f + n));
     }
@@ -144,6 +157,8 @@ class MuscleSurface {
   /// Vertices per ring of muscle m; ring i's vertices start at first_vertex(m) + i * ring_vertices(m).
   index ring_vertices(index m) const { return specs_[static_cast<std::size_t>(m)].ring_vertices; }
   const ChainLayout& chain(index m) const { return chains_[static_cast<std::size_t>(m)]; }
+  /// Muscle m's spec, its sections filled in (from the ellipse or the rest rings).
+  const SurfaceSpec<S>& spec(index m) const { return specs_[static_cast<std::size_t>(m)]; }
   index vertex_count() const { return static_cast<index>(x_.size()); }
   /// Vertices of all surfaces.
   Points<const S> vertices() const { return {x_.data(), y_.data(), z_.data(), vertex_count()}; }
@@ -173,6 +188,23 @@ class MuscleSurface {
   static vec3 tangent(Points<const S> axis, index f, index n, index i) {
     const index a = i > 0 ? i - 1 : 0, b = i < n ? i + 1 : n;
     return (axis.get(f + b) - axis.get(f + a)).normalized();
+  }
+
+  /// Visits the frame (n, b) of each ring i = 0..n of the chain at axis point f: n starts as
+  /// `nrm` made normal to the first tangent and is carried along the axis by parallel transport.
+  template <class Visit>
+  static void walk_frames(Points<const S> axis, index f, index n, vec3 nrm, Visit&& visit) {
+    vec3 t = tangent(axis, f, n, 0);
+    nrm -= t * t.dot(nrm);
+    nrm.normalize();
+    for (index i = 0; i <= n; ++i) {
+      if (i > 0) {
+        const vec3 ti = tangent(axis, f, n, i);
+        nrm = kernels::transport(nrm, t, ti);
+        t = ti;
+      }
+      visit(i, nrm, vec3(t.cross(nrm)));
+    }
   }
 
   /// Length each ring covers: half of each neighbouring segment.

@@ -128,7 +128,10 @@ class SpringMuscle {
   /// the clearance its axis keeps from bones.
   S rest_radius(index m) const {
     if (surface_specs_.empty()) return S(0);
-    const SurfaceSpec<S>& sp = surface_specs_[static_cast<std::size_t>(m)];
+    // once built, the surface holds every ring's section (also those given as world rest rings)
+    const SurfaceSpec<S>& sp = surface_ ? surface_->spec(m) : surface_specs_[static_cast<std::size_t>(m)];
+    detail::require(surface_ || sp.rest_rings.empty(),
+                    "muscle '" + muscle(m).name + "': rest_radius of world rest rings needs the surface built (bind)");
     if (sp.sections.empty()) return std::max(sp.radius_a, sp.radius_b);
     S r = 0;
     for (const auto& sec : sp.sections)
