@@ -16,6 +16,7 @@ set(SINEW_TEST_SOURCES
   io/test_io.cpp
   model/test_knee.cpp
   model/test_polygons.cpp
+  model/test_slices_model.cpp
   scene/test_scene.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)

@@ -23,11 +23,11 @@ using S = double;
 using Clock = std::chrono::steady_clock;
 
 struct Args {
-  std::string input;   // manifest or folder; empty: generate the phantom
-  S duration = 3.0;    // [s]
-  S dt = 5e-4;         // [s]
+  std::string input;    // manifest or folder; empty: generate the phantom
+  S duration = 3.0;     // [s]
+  S dt = 5e-4;          // [s]
   S activation = 0.85;  // peak activation of the biceps femoris
-  S report = 0.1;      // table interval [s]
+  S report = 0.1;       // table interval [s]
   std::string out = "out/knee";
   std::string integrator = "semi-implicit";
   std::string collision = "projection";
@@ -113,8 +113,8 @@ Args parse(int argc, char** argv) {
     } else if (k == "--input") {
       a.input = value();
     } else if (k == "--slices") {
-      a.model.slices = int(number([](double d) { return d >= 2 && d == std::floor(d) && d < 1e5; },
-                                  "a whole number of at least 2"));
+      a.model.slices =
+          int(number([](double d) { return d >= 2 && d == std::floor(d) && d < 1e5; }, "a whole number of at least 2"));
     } else if (k == "--ring-spacing") {
       a.model.fat.ring_spacing = number(positive, "a positive distance");
     } else if (k == "--rays") {
@@ -138,8 +138,8 @@ Args parse(int argc, char** argv) {
     } else if (k == "--activation") {
       a.activation = number([](double d) { return d >= 0 && d <= 1; }, "an activation in [0, 1]");
     } else if (k == "--threads") {
-      a.threads = int(number([](double d) { return d >= 1 && d == std::floor(d) && d <= 1024; },
-                             "a whole number of at least 1"));
+      a.threads = int(
+          number([](double d) { return d >= 1 && d == std::floor(d) && d <= 1024; }, "a whole number of at least 1"));
     } else if (k == "--out") {
       a.out = value();
     } else if (k == "--report") {
@@ -241,8 +241,8 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out)
     if (now - shown > std::chrono::seconds(1) || (s == steps && tty)) {
       shown = now;
       const double wall = std::chrono::duration<double>(now - start).count();
-      std::fprintf(stderr, "%s%5.1f %%  %8.0f steps/s  %6.2f x real time%s", tty ? "\r" : "", 100.0 * double(s) / double(steps),
-                   double(s) / wall, double(s) * args.dt / wall, tty ? "" : "\n");
+      std::fprintf(stderr, "%s%5.1f %%  %8.0f steps/s  %6.2f x real time%s", tty ? "\r" : "",
+                   100.0 * double(s) / double(steps), double(s) / wall, double(s) * args.dt / wall, tty ? "" : "\n");
     }
   }
   if (tty) std::fputc('\n', stderr);

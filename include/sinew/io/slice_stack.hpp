@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -135,7 +135,8 @@ inline Manifest read_manifest(const std::filesystem::path& path) {
       if (!(s >> file)) throw InvalidInput(where + "volume needs a file name");
       m.volume = dir / file;
     } else {
-      throw InvalidInput(where + "unknown statement '" + key + "' (sinew-slices, spacing, origin, label, slice, volume)");
+      throw InvalidInput(where + "unknown statement '" + key +
+                         "' (sinew-slices, spacing, origin, label, slice, volume)");
     }
   }
   const std::string who = path.string() + ": ";
@@ -204,10 +205,10 @@ inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
 /// and manifest.txt naming them (its slice and volume fields are ignored). Returns the manifest's
 /// path. Every file goes to a temporary name first and is renamed when whole.
 inline std::filesystem::path write_slice_stack(const SliceStack& stack, const std::filesystem::path& folder) {
-  sinew::detail::require(stack.size[0] > 0 && stack.size[1] > 0 && stack.size[2] > 0 &&
-                      stack.labels.size() == std::size_t(stack.size[0]) * std::size_t(stack.size[1]) *
-                                                 std::size_t(stack.size[2]),
-                  "write_slice_stack: the labels do not match the stack's size");
+  sinew::detail::require(
+      stack.size[0] > 0 && stack.size[1] > 0 && stack.size[2] > 0 &&
+          stack.labels.size() == std::size_t(stack.size[0]) * std::size_t(stack.size[1]) * std::size_t(stack.size[2]),
+      "write_slice_stack: the labels do not match the stack's size");
   std::filesystem::create_directories(folder);
   const Manifest& m = stack.manifest;
   std::ostringstream out;

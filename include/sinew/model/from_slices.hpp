@@ -29,16 +29,18 @@ struct SliceModelOptions {
   /// slice with n = round(fat.ring_spacing / slice spacing), or `slices` of them if > 0.
   FatOptions<S> fat;
   int slices = 0;
-  index muscle_rays = 12;  ///< polygon vertices per muscle ring
-  index segments = 8;      ///< springs per muscle chain
-  S zeta = S(0.2);         ///< damping ratio of each muscle spring
+  index muscle_rays = 12;   ///< polygon vertices per muscle ring
+  index segments = 8;       ///< springs per muscle chain
+  S zeta = S(0.2);          ///< damping ratio of each muscle spring
   S muscle_density = 1060;  ///< [kg/m^3] (Mendez & Keys 1960): mass = voxel volume x density
   /// Each muscle label's attachment bones, F_max, stiffness and role, by name (the attachment
   /// points and masses of this table are not used: they come from the slices).
   std::vector<KneeMuscle<S>> muscles = knee_muscle_table<S>();
   /// The skeleton bone each bone label rides on, by name.
-  std::vector<std::pair<std::string, std::string>> bones = {
-      {"femur", LegNames::thigh}, {"tibia", LegNames::shank}, {"fibula", LegNames::shank}, {"patella", LegNames::patella}};
+  std::vector<std::pair<std::string, std::string>> bones = {{"femur", LegNames::thigh},
+                                                            {"tibia", LegNames::shank},
+                                                            {"fibula", LegNames::shank},
+                                                            {"patella", LegNames::patella}};
 };
 
 namespace detail {
@@ -57,7 +59,7 @@ struct StackFrame {
   std::string where(int k) const {
     const io::Manifest& m = st.manifest;
     return m.volume.empty() && std::size_t(k) < m.slices.size() ? m.slices[std::size_t(k)].string()
-                                                                  : m.path.string() + ": slice " + std::to_string(k);
+                                                                : m.path.string() + ": slice " + std::to_string(k);
   }
 };
 
@@ -113,14 +115,15 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
     std::vector<int> present;
     long voxels = 0;
     for (int k = 0; k < nz; ++k)
-      if (count[std::size_t(k)][std::size_t(label)] > 0) present.push_back(k), voxels += count[std::size_t(k)][std::size_t(label)];
+      if (count[std::size_t(k)][std::size_t(label)] > 0)
+        present.push_back(k), voxels += count[std::size_t(k)][std::size_t(label)];
     for (std::size_t i = 1; i < present.size(); ++i)
       if (present[i] != present[i - 1] + 1)
         throw InvalidInput(frame.where(present[i - 1] + 1) + ": " + who + " is missing from this slice, between its " +
                            "first and last: a muscle must occupy one run of slices");
     if (present.size() < 2) throw InvalidInput(mf.path.string() + ": " + who + " occupies fewer than two slices");
-    const auto km = std::find_if(o.muscles.begin(), o.muscles.end(),
-                                 [&](const KneeMuscle<S>& m) { return info.name == m.name; });
+    const auto km =
+        std::find_if(o.muscles.begin(), o.muscles.end(), [&](const KneeMuscle<S>& m) { return info.name == m.name; });
     if (km == o.muscles.end())
       throw InvalidInput(mf.path.string() + ": " + who +
                          " has no entry in SliceModelOptions::muscles (attachment bones, F_max, stiffness)");
@@ -133,7 +136,8 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
     std::vector<vec3> centre;
     std::vector<std::vector<vec3>> ring;
     for (int k : ks) {
-      const RadialPolygon poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(label), int(K), frame.where(k) + ": " + who);
+      const RadialPolygon poly =
+          radial_polygon(frame.slice(k), nx, ny, std::uint8_t(label), int(K), frame.where(k) + ": " + who);
       centre.push_back(frame.world<S>(poly.centre, k));
       ring.emplace_back();
       for (const auto& v : poly.vertices) ring.back().push_back(frame.world<S>(v, k));
@@ -152,7 +156,8 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
       m.path.push_back(centre[j] + t * (centre[j + 1] - centre[j]));
       surf.rest_rings.emplace_back();
       for (index v = 0; v < K; ++v)
-        surf.rest_rings.back().push_back(ring[j][std::size_t(v)] + t * (ring[j + 1][std::size_t(v)] - ring[j][std::size_t(v)]));
+        surf.rest_rings.back().push_back(ring[j][std::size_t(v)] +
+                                         t * (ring[j + 1][std::size_t(v)] - ring[j][std::size_t(v)]));
     }
     m.name = info.name;
     m.segments = n;
@@ -188,11 +193,11 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
       if (info.kind == io::TissueKind::bone && c[std::size_t(label)] > 0 &&
           (bone < 0 || c[std::size_t(label)] > c[std::size_t(bone)]))
         bone = label;
-    if (bone < 0) throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's rays start at the bone's centre");
+    if (bone < 0)
+      throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's rays start at the bone's centre");
     const std::string who = frame.where(k) + ": fat";
     const RadialPolygon bone_poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(bone), 3, who + " (its bone)");
-    const std::vector<FatRay> rays =
-        fat_rays(frame.slice(k), nx, ny, bone_poly.centre, int(R), solid, in_leg, who);
+    const std::vector<FatRay> rays = fat_rays(frame.slice(k), nx, ny, bone_poly.centre, int(R), solid, in_leg, who);
     const vec3 c3 = frame.world<S>(bone_poly.centre, k);
     inner.emplace_back(), outer.emplace_back();
     for (index w = 0; w < R; ++w) {

@@ -58,13 +58,14 @@ template <class S>
 SkinSpec<S> layered_lattice(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
                             const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& outer, index layers) {
   const index R = static_cast<index>(inner.size());
-  sinew::detail::require(R >= 2 && outer.size() == inner.size(), "layered_lattice: needs two or more rings, inner and outer");
+  sinew::detail::require(R >= 2 && outer.size() == inner.size(),
+                         "layered_lattice: needs two or more rings, inner and outer");
   const index K = static_cast<index>(inner[0].size());
   sinew::detail::require(K >= 3 && layers >= 1, "layered_lattice: needs 3 or more rays and 1 or more layers");
   for (index r = 0; r < R; ++r)
     sinew::detail::require(static_cast<index>(inner[r].size()) == K && static_cast<index>(outer[r].size()) == K,
-                    "layered_lattice: ring " + std::to_string(r) + " does not have " + std::to_string(K) +
-                        " inner and outer points");
+                           "layered_lattice: ring " + std::to_string(r) + " does not have " + std::to_string(K) +
+                               " inner and outer points");
   SkinSpec<S> s;
   auto id = [&](index r, index k, index l) { return layered_point(r, k, l, K, layers); };
   for (index r = 0; r < R; ++r)

@@ -238,8 +238,8 @@ class MuscleReach {
     const vec3 out = centre + far * vec3(std::cos(th), std::sin(th), 0);
     S best = 2;
     for (const auto& t : surf->triangles()) {
-      const S tau = geometry::entering_crossing<S>(out, centre, surf->vertices().get(t[0]),
-                                                   surf->vertices().get(t[1]), surf->vertices().get(t[2]));
+      const S tau = geometry::entering_crossing<S>(out, centre, surf->vertices().get(t[0]), surf->vertices().get(t[1]),
+                                                   surf->vertices().get(t[2]));
       if (tau >= 0 && tau < best) best = tau;
     }
     return best <= 1 ? far * (1 - best) : S(0);

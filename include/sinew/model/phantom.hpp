@@ -85,9 +85,9 @@ inline double knots(const std::vector<std::array<double, 2>>& k, double z) {
 /// The phantom's outer radius (skin surface) at height z [m]: a circle centred on the leg's axis
 /// through thigh, knee and calf circumferences (docs/model.md).
 inline double phantom_skin_radius(double z) {
-  static const std::vector<std::array<double, 2>> k = {
-      {-0.06, 0.097}, {-0.20, 0.089}, {-0.33, 0.079}, {-0.39, 0.068}, {-0.4222, 0.064},
-      {-0.47, 0.062}, {-0.55, 0.062}, {-0.65, 0.057}, {-0.75, 0.049}};
+  static const std::vector<std::array<double, 2>> k = {{-0.06, 0.097}, {-0.20, 0.089},   {-0.33, 0.079},
+                                                       {-0.39, 0.068}, {-0.4222, 0.064}, {-0.47, 0.062},
+                                                       {-0.55, 0.062}, {-0.65, 0.057},   {-0.75, 0.049}};
   return detail::knots(k, z);
 }
 
@@ -134,6 +134,21 @@ inline io::SliceStack leg_phantom(const PhantomOptions& o = {}) {
     const double tibia_r = 0.016 + 0.014 * std::max(0.0, 1 - (knee - z) / 0.06);
     const double fibula_r = z > knee - 0.045 ? 0.011 : 0.007;
     const double pz = (z - (knee + 0.0175)) / 0.0225, pf = pz * pz < 1 ? std::sqrt(1 - pz * pz) : 0;
+    // each muscle's section in this slice: centre, radial direction, half-axes (0: absent)
+    struct Section {
+      double cx, cy, ux, uy, h, w;
+    };
+    std::vector<Section> sec;
+    for (std::size_t q = 0; q < muscles.size(); ++q) {
+      const PhantomMuscle& pm = muscles[q];
+      if (z > pm.z_top || z < pm.z_bottom) {
+        sec.push_back({0, 0, 1, 0, 0, 0});
+        continue;
+      }
+      const double s = (pm.z_top - z) / (pm.z_top - pm.z_bottom), p = 0.4 + 0.6 * std::sin(M_PI * s);
+      const double cx = pm.x0 + s * (pm.x1 - pm.x0), cy = pm.y0 + s * (pm.y1 - pm.y0), cr = std::hypot(cx, cy);
+      sec.push_back({cx, cy, cx / cr, cy / cr, peak[q] * p, pm.aspect * peak[q] * p});
+    }
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
         const double x = m.origin[0] + (i + 0.5) * o.pixel, y = m.origin[1] - (j + 0.5) * o.pixel;
@@ -147,23 +162,22 @@ inline io::SliceStack leg_phantom(const PhantomOptions& o = {}) {
                                    std::to_string(j) + ")");
           label = l;
         };
-        const double r = std::hypot(x, y);
+        const double r = std::sqrt(x * x + y * y);
         claim(z >= knee && r <= 0.014, L::femur);
         claim(z < knee && r <= tibia_r, L::tibia);
-        claim(z < knee - 0.015 && std::hypot(x - 0.036, y + 0.016) <= fibula_r, L::fibula);
+        claim(z < knee - 0.015 && (x - 0.036) * (x - 0.036) + (y + 0.016) * (y + 0.016) <= fibula_r * fibula_r,
+              L::fibula);
         claim(pf > 0 && std::pow(x / (0.021 * pf), 2) + std::pow((y - 0.048) / (0.010 * pf), 2) <= 1, L::patella);
-        for (std::size_t q = 0; q < muscles.size(); ++q) {
-          const PhantomMuscle& pm = muscles[q];
-          if (z > pm.z_top || z < pm.z_bottom) continue;
-          const double s = (pm.z_top - z) / (pm.z_top - pm.z_bottom), p = 0.4 + 0.6 * std::sin(M_PI * s);
-          const double cx = pm.x0 + s * (pm.x1 - pm.x0), cy = pm.y0 + s * (pm.y1 - pm.y0), cr = std::hypot(cx, cy);
-          const double ux = cx / cr, uy = cy / cr, dx = x - cx, dy = y - cy;
-          const double a = (dx * ux + dy * uy) / (peak[q] * p), b = (dy * ux - dx * uy) / (pm.aspect * peak[q] * p);
+        for (std::size_t q = 0; q < sec.size(); ++q) {
+          const Section& c = sec[q];
+          if (c.h == 0) continue;
+          const double dx = x - c.cx, dy = y - c.cy;
+          const double a = (dx * c.ux + dy * c.uy) / c.h, b = (dy * c.ux - dx * c.uy) / c.w;
           claim(a * a + b * b <= 1, std::uint8_t(L::first_muscle + q));
         }
         if (claims > 0 && r > R - skin - 0.002)
-          throw std::logic_error("leg_phantom: " + m.labels[label].name + " comes within 2 mm of the skin at z = " +
-                                 std::to_string(z) + " m");
+          throw std::logic_error("leg_phantom: " + m.labels[label].name +
+                                 " comes within 2 mm of the skin at z = " + std::to_string(z) + " m");
         if (claims == 0 && r <= R) label = r > R - skin ? L::skin : L::fat;
         st.labels[(std::size_t(k) * std::size_t(n) + std::size_t(j)) * std::size_t(n) + std::size_t(i)] = label;
       }

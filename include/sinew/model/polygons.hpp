@@ -26,8 +26,8 @@ inline std::vector<int> every_nth_slice(int slices, int every) {
 
 /// Step 1: `count` slices (2 <= count <= slices) spread evenly from the first to the last.
 inline std::vector<int> evenly_spaced_slices(int slices, int count) {
-  sinew::detail::require(count >= 2 && count <= slices, "evenly_spaced_slices: count must be 2.." + std::to_string(slices) +
-                                                     ", not " + std::to_string(count));
+  sinew::detail::require(count >= 2 && count <= slices, "evenly_spaced_slices: count must be 2.." +
+                                                            std::to_string(slices) + ", not " + std::to_string(count));
   std::vector<int> out;
   for (int k = 0; k < count; ++k) out.push_back(int(std::lround(double(k) * double(slices - 1) / double(count - 1))));
   return out;
