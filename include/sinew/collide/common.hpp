@@ -50,6 +50,9 @@ struct MeshView {
   Points<const S> axis, axis_velocity;  ///< the muscle's axis points (for the surface velocity)
   /// Bounds of each slab between two neighbouring rings: a point in none of them is outside.
   std::vector<std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>>> slabs;
+  /// Each slab's squared radius about its axis segment (axis points r, r + 1): the capsule of
+  /// that radius holds every vertex of the slab's closed surface, so, being convex, the slab.
+  std::vector<S> slab_radius2;
   index first_vertex = 0, last_vertex = 0;  ///< this muscle's vertices in `vertices`
   index first_axis_point = 0;               ///< its axis points in its tissue's state
   index ring_vertices = 0;
@@ -127,6 +130,12 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
         hi = hi.cwiseMax(surf->vertices().get(k));
       }
       mv.slabs.push_back({lo, hi});
+      S r2 = 0;
+      for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
+        const vec3 q = surf->vertices().get(k);
+        r2 = std::max(r2, (q - geometry::closest_on_segment<S>(q, x.get(f + r), x.get(f + r + 1))).squaredNorm());
+      }
+      mv.slab_radius2.push_back(r2);
     }
     meshes.push_back(std::move(mv));
   }
@@ -152,8 +161,8 @@ S slab_winding_number(const MeshView<S>& mesh, index r, const Eigen::Matrix<S, 3
   return w;
 }
 
-/// Whether p lies inside mesh: the sum of the winding numbers of the slabs whose bounds hold p
-/// (equal to the whole surface's winding number) is at least 1/2.
+/// Whether p lies inside mesh: the sum of the winding numbers of the slabs whose box and capsule
+/// hold p (equal to the whole surface's winding number) is at least 1/2.
 template <class S>
 bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
   auto in = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
@@ -161,8 +170,14 @@ bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
   };
   if (!in(mesh.lo, mesh.hi)) return false;
   S w = 0;
-  for (std::size_t r = 0; r < mesh.slabs.size(); ++r)
-    if (in(mesh.slabs[r].first, mesh.slabs[r].second)) w += slab_winding_number(mesh, static_cast<index>(r), p);
+  for (std::size_t r = 0; r < mesh.slabs.size(); ++r) {
+    if (!in(mesh.slabs[r].first, mesh.slabs[r].second)) continue;
+    const auto ri = static_cast<index>(r);
+    if ((p - geometry::closest_on_segment<S>(p, mesh.axis.get(ri), mesh.axis.get(ri + 1))).squaredNorm() >
+        mesh.slab_radius2[r])
+      continue;
+    w += slab_winding_number(mesh, ri, p);
+  }
   return w >= S(0.5);
 }
 

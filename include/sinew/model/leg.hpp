@@ -210,6 +210,9 @@ struct FatOptions {
   S knee_stiffness = 600;                           ///< k_e of the elements within the knee band [N/m]
   S damping_ratio = S(0.3);
   S density = 900;  ///< fat [kg/m^3]
+  /// Rotation-fit iterations per step: warm-started from the last step's rotation, which changes
+  /// little in one step, one iteration tracks it (Mueller et al. 2016 take one a step).
+  int iterations = 1;
   /// With muscles given to leg_fat: the inner points start this far outside the outermost
   /// muscle surface on their ray, and the fat keeps at least min_thickness [m].
   S muscle_clearance = S(0.003);
@@ -263,6 +266,7 @@ void finish_fat(SkinSpec<S>& s, const std::vector<S>& ring_z, const std::vector<
   const index rings = static_cast<index>(ring_z.size()), L = o.layers;
   const index K = static_cast<index>(s.points.size()) / (rings * (L + 1));
   s.name = "fat";
+  s.iterations = o.iterations;
   s.stiffness.clear();
   for (index r = 0; r + 1 < rings; ++r) {
     const S zc = S(0.5) * (ring_z[std::size_t(r)] + ring_z[std::size_t(r + 1)]);

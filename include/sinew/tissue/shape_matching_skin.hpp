@@ -182,8 +182,11 @@ class ShapeMatchingSkin {
         for_each(exec, element_count(), fit);
     }
     const kernels::PointGoalAccel<S> gather = goal_kernel(x, v, a, g);
+    // a box lattice's inner points are in 8 elements, a layered lattice's (one layer) in 4
     if (entries_ == 8)
       for_each(exec, point_count(), kernels::PointGoalAccel<S, 8>{gather});
+    else if (entries_ == 4)
+      for_each(exec, point_count(), kernels::PointGoalAccel<S, 4>{gather});
     else
       for_each(exec, point_count(), gather);
   }
