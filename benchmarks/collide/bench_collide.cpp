@@ -94,24 +94,29 @@ void BM_CollisionPass(benchmark::State& state) {
   state.counters["muscles"] = double(scene.tissue<0>().muscle_count());
 }
 
-/// The knee example's run with each rule: its activation schedule (off for 0.2 s, a ramp to 0.7
-/// over 1 s) through the first 1.2 s, which flexes the knee to about 115 degrees; one iteration
-/// is the whole run. x_realtime: simulated seconds per wall second.
+/// The knee example's run at its defaults with each rule: the model built from the leg phantom
+/// (knee_model_from_slices, 16 fat rays, 2 cm rings, 6 springs a muscle), dt = 6e-4 s, the
+/// flexors' schedule (off for 0.2 s, a ramp to 0.85 over 1 s, held) through 3 s, which flexes
+/// the knee past 90 degrees; on state.range(0) threads. One iteration is the whole run; the
+/// model is built once, outside the timing. x_realtime: simulated seconds per wall second.
 template <class Rule>
 void BM_KneeFlexion(benchmark::State& state) {
-  const S duration = 1.2;
+  static const sinew::model::KneeModel<S> model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
+  const S duration = 3.0;
+  sinew::OpenMP exec;
+  exec.threads = int(state.range(0));
+  exec.serial_below = state.range(0) > 1 ? 1024 : exec.serial_below;
   for (auto _ : state) {
     state.PauseTiming();
-    auto model = sinew::model::knee_model<S>();
     sinew::SceneOptions<S> o;
-    o.dt = 2e-4;
+    o.dt = 6e-4;
     o.check_interval = 10;
     sinew::Scene<sinew::SemiImplicitEuler, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
-        scene(model.skeleton, o, model.muscles, model.fat);
+        scene(model.skeleton, o, model.muscles, model.fat, {}, {}, exec);
     auto& m = scene.template tissue<0>();
     state.ResumeTiming();
     while (scene.time() < duration) {
-      const S a = sinew::model::flexor_activation(scene.time(), 0.7);
+      const S a = sinew::model::flexor_activation(scene.time(), 0.85);
       m.set_activation(0, a);
       m.set_activation(1, a);
       scene.step();
@@ -129,6 +134,12 @@ BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::ClosestPointProjection)
 BENCHMARK_TEMPLATE(BM_CollisionPass, sinew::FullCollision)
     ->ArgsProduct({{1000, 10000, 100000, 1000000}, {1}})
     ->UseRealTime();
-BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::ClosestPointProjection)->Iterations(1)->UseRealTime();
-BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::FullCollision)->Iterations(1)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::NoCollision)->Arg(1)->Iterations(1)->Repetitions(5)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::ClosestPointProjection)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_KneeFlexion, sinew::FullCollision)->Arg(1)->Iterations(1)->Repetitions(3)->UseRealTime();
 BENCHMARK_MAIN();

@@ -33,10 +33,6 @@ struct Args {
   std::string collision = "projection";
   int threads = 1;
   sinew::model::SliceModelOptions<S> model;
-  Args() {
-    model.fat.rays = 16;
-    model.fat.ring_spacing = 0.02;
-  }
 };
 
 void usage() {
@@ -53,13 +49,13 @@ void usage() {
       "                     (default 0.02)\n"
       "  --rays N           fat rays around the leg from the bone's centre (default 16)\n"
       "  --muscle-rays N    polygon vertices per muscle ring (default 12)\n"
-      "  --segments N       springs per muscle (default 8)\n"
+      "  --segments N       springs per muscle (default 6)\n"
       "  --layers N         fat elements through the thickness (default 1)\n"
       "  --knee-stiffness K fat element stiffness within the knee band in N/m (default 600)\n"
       "\n"
       "Run\n"
       "  --duration S       simulated time in seconds (default 3)\n"
-      "  --dt S             time step in seconds (default 5e-4)\n"
+      "  --dt S             time step in seconds (default 6e-4)\n"
       "  --integrator I     semi-implicit (symplectic Euler, default), explicit-euler (the\n"
       "                     paper's), verlet (velocity Verlet) or rk4\n"
       "  --collision R      projection (the paper's closest-point rule, default), full (swept\n"

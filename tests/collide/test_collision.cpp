@@ -270,3 +270,19 @@ TEST_CASE("Slab winding numbers sum to the whole surface's", "[collide]") {
   }
   CHECK(inside > 200);  // the sample covers the inside too
 }
+
+TEST_CASE("atan2_approx: within 2e-6 rad of std::atan2 over every direction and twelve decades", "[collide]") {
+  double worst = 0;
+  for (int i = 0; i < 720; ++i)
+    for (int j = 0; j <= 240; ++j) {
+      const double a = 2 * M_PI * (i + 0.37) / 720, r = std::pow(10.0, -6 + 12.0 * j / 240);
+      const double y = r * std::sin(a), x = r * std::cos(a);
+      double e = std::abs(sinew::geometry::atan2_approx(y, x) - std::atan2(y, x));
+      worst = std::max(worst, std::min(e, std::abs(e - 2 * M_PI)));
+    }
+  CHECK(worst < 2e-6);
+  // the axes and the octant borders
+  for (const double a : {0.0, M_PI / 4, M_PI / 2, 3 * M_PI / 4, M_PI, -M_PI / 4, -M_PI / 2, -3 * M_PI / 4})
+    CHECK(sinew::geometry::atan2_approx(std::sin(a), std::cos(a)) == Approx(a).margin(2e-6));
+  CHECK(sinew::geometry::atan2_approx(0.0, 0.0) == 0);
+}

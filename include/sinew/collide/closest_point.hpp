@@ -3,6 +3,7 @@
 // of the bones' capsules the same way.
 #pragma once
 
+#include <algorithm>
 #include <type_traits>
 #include <vector>
 
@@ -21,10 +22,29 @@ namespace sinew {
 struct ClosestPointProjection {
   static constexpr bool active = true;
   double offset = 1e-6;  ///< distance beyond the surface a projected point is put [m]
+  /// Steps a fat point's distance bound is reused before all bounds are taken anew (0: never
+  /// reuse; every point is tested every step).
+  int bound_steps = 16;
+
+  /// Between steps: for each fat point a lower bound on its distance to every muscle, from the
+  /// slabs' boxes and capsules, with the positions it was taken at. While the point has moved
+  /// less than the bound minus the largest move of any muscle vertex or axis point since, it is
+  /// outside every muscle, and its muscle tests are skipped (an exact skip, docs/model.md).
+  template <class S>
+  struct State {
+    std::vector<S> bound;    ///< per fat point [m]; <= 0: none
+    std::vector<S> at;       ///< fat positions the bounds were taken at (x, y, z blocks)
+    std::vector<S> muscles;  ///< muscle vertices and axis points then, mesh by mesh
+    int age = -1;            ///< steps since the bounds were taken; < 0: not yet
+  };
 
   template <class Scene>
-  void resolve(Scene& scene) const {
+  void begin_step(const Scene&, State<typename Scene::scalar>&) const {}
+
+  template <class Scene>
+  void resolve(Scene& scene, State<typename Scene::scalar>& st) const {
     using S = typename Scene::scalar;
+    using vec3 = Eigen::Matrix<S, 3, 1>;
     const S off = S(offset);
     const auto capsules = detail::bone_capsules(scene);
     // muscle axis points out of the bones, then the surfaces follow the moved axes
@@ -45,7 +65,40 @@ struct ClosestPointProjection {
         detail::append_meshes(t, Points<const S>(x), Points<const S>(v), meshes);
       }
     });
+    // how far the muscles moved since the bounds were taken; new bounds when they are old
+    index fat_points = 0;
+    scene.visit_tissues([&](auto& t, Points<S> x, Points<S>) {
+      if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) fat_points += x.size;
+    });
+    std::size_t moving = 0;
+    for (const auto& mesh : meshes) moving += std::size_t(3 * (mesh.last_vertex - mesh.first_vertex + mesh.axis.size));
+    const bool use = bound_steps > 0;
+    const bool fresh = !use || st.age < 0 || st.age >= bound_steps ||
+                       st.bound.size() != static_cast<std::size_t>(fat_points) || st.muscles.size() != moving;
+    S drift = 0;
+    if (use) {
+      if (fresh) st.muscles.clear();
+      std::size_t j = 0;
+      auto visit = [&](const vec3& q) {
+        if (fresh)
+          st.muscles.insert(st.muscles.end(), {q.x(), q.y(), q.z()});
+        else
+          drift = std::max(drift, (q - vec3(st.muscles[j], st.muscles[j + 1], st.muscles[j + 2])).norm());
+        j += 3;
+      };
+      for (const auto& mesh : meshes) {
+        for (index k = mesh.first_vertex; k < mesh.last_vertex; ++k) visit(mesh.vertices.get(k));
+        for (index k = 0; k < mesh.axis.size; ++k) visit(mesh.axis.get(k));
+      }
+      if (fresh) {
+        st.bound.assign(static_cast<std::size_t>(fat_points), S(0));
+        st.at.assign(static_cast<std::size_t>(3 * fat_points), S(0));
+        st.age = 0;
+      }
+      ++st.age;
+    }
     // fat points out of the muscles and the bones
+    index first = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
         // each point moves only itself against read-only surfaces: the points run in parallel
@@ -53,9 +106,16 @@ struct ClosestPointProjection {
         const S* inv = t.inverse_mass().data();
         const auto* m = &meshes;
         const auto* c = &capsules;
+        S* bound = use ? st.bound.data() + first : nullptr;
+        const Points<S> at = use ? points_in_blocks(st.at.data(), fat_points).sub(first, x.size) : Points<S>{};
         for_each(scene.execution(), x.size, [=](index i) {
-          if (inv[i] != 0) detail::fat_out(*m, *c, off, x, v, i);
+          if (inv[i] == 0) return;
+          if (use && fresh) bound[i] = detail::distance_bound(*m, x.get(i)), at.set(i, x.get(i));
+          // outside every muscle for sure while bound - drift - |p - at| > 0
+          auto outside = [&](const vec3& p) { return use && bound[i] - drift - (p - at.get(i)).norm() > 0; };
+          detail::fat_out(*m, *c, off, x, v, i, outside);
         });
+        first += x.size;
       }
     });
   }

@@ -122,6 +122,13 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
       mv.hi = mv.hi.cwiseMax(surf->vertices().get(k));
     }
     const index K = mv.ring_vertices, v0 = mv.first_vertex;
+    // each ring's radius about its axis point: a slab's vertices lie within the larger of its two
+    // rings' radii of its axis segment
+    std::vector<S> ring_r2(static_cast<std::size_t>(n), S(0));
+    for (index r = 0; r < n; ++r)
+      for (index k = v0 + r * K; k < v0 + (r + 1) * K; ++k)
+        ring_r2[std::size_t(r)] =
+            std::max(ring_r2[std::size_t(r)], (surf->vertices().get(k) - x.get(f + r)).squaredNorm());
     for (index r = 0; r + 1 < n; ++r) {
       // the slab's closed surface: its side and the two ring fans around its axis points
       vec3 lo = x.get(f + r).cwiseMin(x.get(f + r + 1)), hi = x.get(f + r).cwiseMax(x.get(f + r + 1));
@@ -130,12 +137,7 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
         hi = hi.cwiseMax(surf->vertices().get(k));
       }
       mv.slabs.push_back({lo, hi});
-      S r2 = 0;
-      for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
-        const vec3 q = surf->vertices().get(k);
-        r2 = std::max(r2, (q - geometry::closest_on_segment<S>(q, x.get(f + r), x.get(f + r + 1))).squaredNorm());
-      }
-      mv.slab_radius2.push_back(r2);
+      mv.slab_radius2.push_back(std::max(ring_r2[std::size_t(r)], ring_r2[std::size_t(r + 1)]));
     }
     meshes.push_back(std::move(mv));
   }
@@ -181,19 +183,41 @@ bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
   return w >= S(0.5);
 }
 
-/// Closest point to p on the surface of mesh, and the outward normal of its triangle.
+/// Closest point to p on the surface of mesh, and the outward normal of its triangle. The slabs
+/// are visited nearest box first; a slab whose box lies farther than the best point so far holds
+/// no nearer triangle (its side, and for the end slabs their caps, lie in its box).
 template <class S>
 std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>> closest_on_mesh(const MeshView<S>& mesh,
                                                                           const Eigen::Matrix<S, 3, 1>& p) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
   S best = S(1e30);
-  Eigen::Matrix<S, 3, 1> c = p, n = Eigen::Matrix<S, 3, 1>::Zero();
-  for (index t = mesh.first_triangle; t < mesh.last_triangle; ++t) {
+  vec3 c = p, n = vec3::Zero();
+  auto visit = [&](index t) {
     const auto& tri = mesh.triangles[t];
-    const Eigen::Matrix<S, 3, 1> a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]),
-                                 d = mesh.vertices.get(tri[2]);
-    const Eigen::Matrix<S, 3, 1> q = geometry::closest_on_triangle<S>(p, a, b, d);
+    const vec3 a = mesh.vertices.get(tri[0]), b = mesh.vertices.get(tri[1]), d = mesh.vertices.get(tri[2]);
+    const vec3 q = geometry::closest_on_triangle<S>(p, a, b, d);
     const S dist = (q - p).squaredNorm();
     if (dist < best) best = dist, c = q, n = (b - a).cross(d - a);
+  };
+  const index slabs = static_cast<index>(mesh.slabs.size()), K = mesh.ring_vertices;
+  if (slabs == 0 || mesh.last_triangle - mesh.first_triangle != 2 * K * (slabs + 1)) {
+    for (index t = mesh.first_triangle; t < mesh.last_triangle; ++t) visit(t);
+    return {c, n.normalized()};
+  }
+  std::vector<std::pair<S, index>> order;
+  for (index r = 0; r < slabs; ++r) {
+    const auto& [lo, hi] = mesh.slabs[std::size_t(r)];
+    order.push_back({(p.cwiseMax(lo).cwiseMin(hi) - p).squaredNorm(), r});
+  }
+  std::sort(order.begin(), order.end());
+  const index caps = mesh.first_triangle + 2 * K * slabs;  // then cap 0 and cap 1 alternate
+  for (const auto& [box, r] : order) {
+    if (box >= best) break;
+    for (index t = mesh.first_triangle + 2 * K * r; t < mesh.first_triangle + 2 * K * (r + 1); ++t) visit(t);
+    if (r == 0)
+      for (index k = 0; k < K; ++k) visit(caps + 2 * k);
+    if (r == slabs - 1)
+      for (index k = 0; k < K; ++k) visit(caps + 2 * k + 1);
   }
   return {c, n.normalized()};
 }
@@ -253,6 +277,11 @@ template <class S>
 bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Points<S> x, Points<S> v, index i) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const vec3 p = x.get(i);
+  // outside the capsule's box: outside the capsule
+  if (((p.array() < cap.a.array().min(cap.b.array()) - clearance) ||
+       (p.array() > cap.a.array().max(cap.b.array()) + clearance))
+          .any())
+    return false;
   const vec3 c = geometry::closest_on_segment<S>(p, cap.a, cap.b);
   const vec3 d = p - c;
   const S dist = d.norm();
@@ -264,27 +293,64 @@ bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Po
   return true;
 }
 
+/// A lower bound on the distance from p to every muscle of `meshes` (0 where p is in one). Per
+/// muscle: the least, over its slabs, of the larger of p's distances to the slab's box and to
+/// its capsule (both hold the slab); where that does not separate p from the muscle, the exact
+/// distance: 0 inside, else the distance to the closest point of the surface.
+template <class S>
+S distance_bound(const std::vector<MeshView<S>>& meshes, const Eigen::Matrix<S, 3, 1>& p) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  auto box = [&](const vec3& lo, const vec3& hi) { return (p.cwiseMax(lo).cwiseMin(hi) - p).norm(); };
+  S bound = S(1e30);
+  for (const auto& mesh : meshes) {
+    if (box(mesh.lo, mesh.hi) >= bound) continue;
+    S b = S(1e30);
+    for (std::size_t r = 0; r < mesh.slabs.size(); ++r) {
+      const S in_box = box(mesh.slabs[r].first, mesh.slabs[r].second);
+      if (in_box >= b) continue;
+      const auto ri = static_cast<index>(r);
+      const S in_capsule = (p - geometry::closest_on_segment<S>(p, mesh.axis.get(ri), mesh.axis.get(ri + 1))).norm() -
+                           std::sqrt(mesh.slab_radius2[r]);
+      b = std::min(b, std::max(in_box, in_capsule));
+    }
+    if (b <= S(0)) b = inside(mesh, p) ? S(0) : (closest_on_mesh(mesh, p).first - p).norm();
+    bound = std::min(bound, b);
+  }
+  return bound;
+}
+
 /// Fat point i out of the muscles and the bones: passes of both projections until neither moves
 /// it (a point pushed out of one muscle may land in an overlapping one, or out of a bone into a
 /// muscle), at most four; where a muscle overlaps a bone and the point is caught between them,
-/// the last pass is out of the muscles. Returns the last muscle it left, or nullptr.
-template <class S>
+/// the last pass is out of the muscles. `outside(p)` may tell that p is surely in no muscle,
+/// which skips the muscle tests there. Returns the last muscle it left, or nullptr.
+template <class S, class Outside>
 const MeshView<S>* fat_out(const std::vector<MeshView<S>>& meshes, const std::vector<CapsuleView<S>>& capsules,
-                           S offset, Points<S> x, Points<S> v, index i) {
+                           S offset, Points<S> x, Points<S> v, index i, const Outside& outside) {
+  auto out_of_meshes = [&]() -> const MeshView<S>* {
+    return outside(x.get(i)) ? nullptr : project_out_of_meshes(meshes, offset, x, v, i);
+  };
   const MeshView<S>* owner = nullptr;
   for (int pass = 0; pass < 4; ++pass) {
-    const MeshView<S>* left = project_out_of_meshes(meshes, offset, x, v, i);
+    const MeshView<S>* left = out_of_meshes();
     if (left != nullptr) owner = left;
     bool moved = left != nullptr;
     for (const auto& c : capsules) moved = project_out_of_capsule(c, c.radius, offset, x, v, i) || moved;
     if (!moved) return owner;
   }
   for (int pass = 0; pass < 4; ++pass) {
-    const MeshView<S>* left = project_out_of_meshes(meshes, offset, x, v, i);
+    const MeshView<S>* left = out_of_meshes();
     if (left == nullptr) break;
     owner = left;
   }
   return owner;
+}
+
+/// fat_out with every muscle tested.
+template <class S>
+const MeshView<S>* fat_out(const std::vector<MeshView<S>>& meshes, const std::vector<CapsuleView<S>>& capsules,
+                           S offset, Points<S> x, Points<S> v, index i) {
+  return fat_out(meshes, capsules, offset, x, v, i, [](const Eigen::Matrix<S, 3, 1>&) { return false; });
 }
 
 }  // namespace detail

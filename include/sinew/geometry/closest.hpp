@@ -37,8 +37,27 @@ SINEW_HD inline vec3<S> closest_on_triangle(const vec3<S>& p, const vec3<S>& a, 
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
+/// atan2(y, x) within 2e-6 rad, without a library call (so that it inlines and vectorises):
+/// reduced to [0, 1] by the octant, then a degree-11 odd polynomial fit of atan on [0, 1]
+/// (tests/collide/test_collision.cpp sweeps the error against std::atan2: 1.7e-6 rad at worst).
+template <class S>
+SINEW_HD inline S atan2_approx(S y, S x) {
+  const S ax = x < 0 ? -x : x, ay = y < 0 ? -y : y;
+  const S hi = ax > ay ? ax : ay, lo = ax > ay ? ay : ax;
+  const S t = hi > S(0) ? lo / hi : S(0), t2 = t * t;
+  S r = t * (S(0.99997726) +
+             t2 * (S(-0.33262347) +
+                   t2 * (S(0.19354346) + t2 * (S(-0.11643287) + t2 * (S(0.05265332) + t2 * S(-0.01172120))))));
+  r = ay > ax ? S(M_PI / 2) - r : r;
+  r = x < 0 ? S(M_PI) - r : r;
+  return y < 0 ? -r : r;
+}
+
 /// Signed solid angle of triangle (a, b, c) seen from p, divided by 4 pi. Summed over a closed
-/// outward mesh it is the winding number: 1 inside, 0 outside.
+/// outward mesh it is the winding number: 1 inside, 0 outside. Its angle comes from
+/// atan2_approx: each term is off by at most 2e-6 / (2 pi), so a sum over N triangles by at most
+/// 3.2e-7 N, while for a closed surface the exact sum is an integer (0 or 1 off the surface):
+/// the test against 1/2 is the same for any mesh of fewer than a million triangles.
 /// Source: A. Van Oosterom & J. Strackee, IEEE TBME 30 (1983) 125 (the solid angle formula);
 /// A. Jacobson et al., "Robust inside-outside segmentation using generalized winding numbers",
 /// ACM TOG 32 (2013).
@@ -49,8 +68,7 @@ SINEW_HD inline S solid_angle_fraction(const vec3<S>& p, const vec3<S>& a, const
           lz = detail::sqrt_hd(z.squaredNorm());
   const S num = x.dot(y.cross(z));
   const S den = lx * ly * lz + x.dot(y) * lz + y.dot(z) * lx + z.dot(x) * ly;
-  using std::atan2;
-  return atan2(num, den) / S(2 * M_PI);
+  return atan2_approx(num, den) / S(2 * M_PI);
 }
 
 /// First crossing of the segment p0 -> p1 with triangle (a, b, c), entering against its normal

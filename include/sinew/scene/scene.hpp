@@ -41,6 +41,7 @@ template <class S>
 struct SceneEnergy {
   S kinetic = 0, elastic = 0, gravity = 0, limits = 0;
   S active_work = 0;
+  S active_power = 0;  ///< the actuators' power at this state [W]
   S total() const { return kinetic + elastic + gravity + limits; }
 };
 
@@ -143,7 +144,7 @@ class BasicScene {
     constrain(state());
     current_poses_ = poses_;
     energy0_ = energy();
-    power_ = active_power();
+    power_ = energy0_.active_power;
     energy_scale_ = compute_energy_scale();
   }
 
@@ -198,14 +199,18 @@ class BasicScene {
       if (options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0) {
         const S before = energy().total();
         resolve_collisions();
-        constraint_work_ += energy().total() - before;
-      } else {
-        resolve_collisions();
+        const SceneEnergy<S> after = energy();
+        constraint_work_ += after.total() - before;
+        time_ += options_.dt;
+        ++steps_;
+        check(after);
+        return;
       }
+      resolve_collisions();
     }
     time_ += options_.dt;
     ++steps_;
-    if (options_.check_interval > 0 && steps_ % options_.check_interval == 0) check();
+    if (options_.check_interval > 0 && steps_ % options_.check_interval == 0) check(energy());
   }
 
   /// Steps until `duration` more seconds have passed (rounded to whole steps).
@@ -294,6 +299,7 @@ class BasicScene {
       e.kinetic += te.kinetic;
       e.elastic += te.elastic;
       e.gravity += te.gravity;
+      e.active_power += te.active_power;
     });
     e.active_work = active_work_;
     return e;
@@ -305,7 +311,7 @@ class BasicScene {
     energy0_.active_work = 0;
     active_work_ = 0;
     constraint_work_ = 0;
-    power_ = active_power();
+    power_ = energy0_.active_power;
     energy_scale_ = compute_energy_scale();
   }
   /// Energy the collision rule has added since the start (positive when it stretched tissue) [J].
@@ -340,14 +346,6 @@ class BasicScene {
   const S* joints_q() const { return q_.data() + joint_offset_; }
   const S* joints_v() const { return v_.data() + joint_offset_; }
 
-  S active_power() const {
-    S p = 0;
-    for_each_tissue([&](const auto& t, std::size_t i) {
-      p += t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity).active_power;
-    });
-    return p;
-  }
-
   /// Sum of the tissues' energy scales, twice each bone's weight times its reach from the root,
   /// and the initial kinetic and elastic energy.
   S compute_energy_scale() const {
@@ -363,14 +361,14 @@ class BasicScene {
     return e > 0 ? e : S(1);
   }
 
-  /// NaN/Inf and energy checks after a step (docs/model.md, "Instability").
-  void check() {
-    const SceneEnergy<S> e = energy();
+  /// NaN/Inf and energy checks after a step, on the energy `e` of the state now (docs/model.md,
+  /// "Instability").
+  void check(const SceneEnergy<S>& e) {
     if (!detail::is_finite_hd(e.total()) || !detail::is_finite_hd(e.active_work)) {
       throw_nonfinite();
     }
     // active work by the trapezoid rule over the checked interval
-    const S p = active_power();
+    const S p = e.active_power;
     active_work_ += S(0.5) * (power_ + p) * options_.dt * S(options_.check_interval);
     power_ = p;
     const S excess = (e.total() - energy0_.total()) - active_work_ - constraint_work_;

@@ -128,15 +128,11 @@ class SpringMuscle {
   /// the clearance its axis keeps from bones.
   S rest_radius(index m) const {
     if (surface_specs_.empty()) return S(0);
-    // once built, the surface holds every ring's section (also those given as world rest rings)
-    const SurfaceSpec<S>& sp = surface_ ? surface_->spec(m) : surface_specs_[static_cast<std::size_t>(m)];
-    detail::require(surface_ || sp.rest_rings.empty(),
+    if (surface_) return rest_radius_[static_cast<std::size_t>(m)];
+    const SurfaceSpec<S>& sp = surface_specs_[static_cast<std::size_t>(m)];
+    detail::require(sp.rest_rings.empty(),
                     "muscle '" + muscle(m).name + "': rest_radius of world rest rings needs the surface built (bind)");
-    if (sp.sections.empty()) return std::max(sp.radius_a, sp.radius_b);
-    S r = 0;
-    for (const auto& sec : sp.sections)
-      for (const auto& p : sec) r = std::max(r, p.norm());
-    return r;
+    return section_radius(sp);
   }
 
   /// The muscles' surfaces, if set_surfaces was called (else nullptr).
@@ -210,7 +206,12 @@ class SpringMuscle {
       }
       update_springs(m);
     }
-    if (!surface_specs_.empty()) surface_.emplace(layout(), surface_specs_, x, poses);
+    if (!surface_specs_.empty()) {
+      surface_.emplace(layout(), surface_specs_, x, poses);
+      // once built, the surface holds every ring's section (also those given as rest rings)
+      rest_radius_.clear();
+      for (index m = 0; m < muscle_count(); ++m) rest_radius_.push_back(section_radius(surface_->spec(m)));
+    }
   }
 
   /// Accelerations of every point: the spring-chain gather plus gravity.
@@ -359,6 +360,16 @@ class SpringMuscle {
   // attached ends on moving bones: (muscle, whether it is the origin)
   std::vector<std::pair<index, bool>> torque_ends_;
   std::vector<SurfaceSpec<S>> surface_specs_;
+  std::vector<S> rest_radius_;  ///< per muscle, from the built surface
+
+  /// Largest distance of a spec's sections from the axis (the ellipse's larger half-axis).
+  static S section_radius(const SurfaceSpec<S>& sp) {
+    if (sp.sections.empty()) return std::max(sp.radius_a, sp.radius_b);
+    S r = 0;
+    for (const auto& sec : sp.sections)
+      for (const auto& p : sec) r = std::max(r, p.norm());
+    return r;
+  }
   std::optional<MuscleSurface<S>> surface_;
 };
 
