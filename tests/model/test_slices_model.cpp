@@ -227,3 +227,32 @@ TEST_CASE("Knee model from slices: what it cannot build is reported with the fil
                       Catch::Contains("slice 20") && Catch::Contains("no bone"));
   }
 }
+
+TEST_CASE("Knee model from slices: the projection's distance bounds skip only points it would not move", "[model]") {
+  // the bounds are exact (docs/model.md): reusing them for 16 steps, or for 3, gives bitwise
+  // the state of testing every point every step
+  const sinew::io::SliceStack st = small_phantom();
+  sinew::model::SliceModelOptions<S> o;
+  o.fat.rays = 12;
+  o.fat.ring_spacing = 0.03;
+  const auto model = sinew::model::knee_model_from_slices<S>(st, {}, o);
+  std::vector<std::vector<S>> states;
+  for (const int reuse : {0, 16, 3}) {
+    sinew::SceneOptions<S> so;
+    so.dt = 6e-4;
+    sinew::ClosestPointProjection rule;
+    rule.bound_steps = reuse;
+    sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial, sinew::SpringMuscle<S>,
+                 sinew::ShapeMatchingSkin<S>>
+        scene(model.skeleton, so, model.muscles, model.fat, {}, rule);
+    auto& m = scene.tissue<0>();
+    for (int s = 0; s < 1000; ++s) {
+      for (sinew::index f : {0, 1}) m.set_activation(f, sinew::model::flexor_activation(scene.time(), 0.85));
+      scene.step();
+    }
+    const auto q = scene.state();
+    states.emplace_back(q.q, q.q + q.n);
+  }
+  CHECK(states[1] == states[0]);
+  CHECK(states[2] == states[0]);
+}

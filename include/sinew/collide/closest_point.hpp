@@ -26,15 +26,15 @@ struct ClosestPointProjection {
   /// reuse; every point is tested every step).
   int bound_steps = 16;
 
-  /// Between steps: for each fat point a lower bound on its distance to every muscle, from the
-  /// slabs' boxes and capsules, with the positions it was taken at. While the point has moved
-  /// less than the bound minus the largest move of any muscle vertex or axis point since, it is
-  /// outside every muscle, and its muscle tests are skipped (an exact skip, docs/model.md).
+  /// Between steps: for each fat point a lower bound on its distance to every muscle and bone
+  /// capsule, with the positions it was taken at. While the point has moved less than the bound
+  /// minus the largest move of any muscle vertex, axis point or capsule end since, it is outside
+  /// them all, and its tests are skipped (an exact skip, docs/model.md).
   template <class S>
   struct State {
     std::vector<S> bound;    ///< per fat point [m]; <= 0: none
     std::vector<S> at;       ///< fat positions the bounds were taken at (x, y, z blocks)
-    std::vector<S> muscles;  ///< muscle vertices and axis points then, mesh by mesh
+    std::vector<S> muscles;  ///< muscle vertices and axis points then, mesh by mesh, and capsule ends
     int age = -1;            ///< steps since the bounds were taken; < 0: not yet
   };
 
@@ -52,16 +52,16 @@ struct ClosestPointProjection {
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
         const S* inv = t.inverse_mass().data();
-        bool moved = false;
         for (index m = 0; m < t.muscle_count(); ++m) {
           const S clearance = t.rest_radius(m);
+          bool moved = false;
           for (index i = t.first_point(m); i <= t.first_point(m) + t.muscle(m).segments; ++i)
             if (inv[i] != 0)
               for (const auto& c : capsules)
                 moved = detail::project_out_of_capsule(c, c.radius + clearance, off, x, v, i) || moved;
+          // the scene rebuilt the surfaces after the step; again where an axis point moved
+          if (moved) detail::update_surface(t, m, scene.current_poses().data(), Points<const S>(x));
         }
-        // the scene rebuilt the surfaces after the step; again only if an axis point moved
-        if (moved) t.after_step(scene.current_poses().data(), Points<const S>(x));
         detail::append_meshes(t, Points<const S>(x), Points<const S>(v), meshes);
       }
     });
@@ -70,12 +70,12 @@ struct ClosestPointProjection {
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S>) {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) fat_points += x.size;
     });
-    std::size_t moving = 0;
+    std::size_t moving = 6 * capsules.size();
     for (const auto& mesh : meshes) moving += std::size_t(3 * (mesh.last_vertex - mesh.first_vertex + mesh.axis.size));
     const bool use = bound_steps > 0;
     const bool fresh = !use || st.age < 0 || st.age >= bound_steps ||
-                       st.bound.size() != static_cast<std::size_t>(fat_points) || st.muscles.size() != moving;
-    S drift = 0;
+                       st.bound.size() != static_cast<std::size_t>(2 * fat_points) || st.muscles.size() != moving;
+    S drift = 0, muscle_drift = 0;  // the largest move of anything, and of the muscles alone
     if (use) {
       if (fresh) st.muscles.clear();
       std::size_t j = 0;
@@ -90,8 +90,10 @@ struct ClosestPointProjection {
         for (index k = mesh.first_vertex; k < mesh.last_vertex; ++k) visit(mesh.vertices.get(k));
         for (index k = 0; k < mesh.axis.size; ++k) visit(mesh.axis.get(k));
       }
+      muscle_drift = drift;
+      for (const auto& c : capsules) visit(c.a), visit(c.b);
       if (fresh) {
-        st.bound.assign(static_cast<std::size_t>(fat_points), S(0));
+        st.bound.assign(static_cast<std::size_t>(2 * fat_points), S(0));
         st.at.assign(static_cast<std::size_t>(3 * fat_points), S(0));
         st.age = 0;
       }
@@ -106,13 +108,19 @@ struct ClosestPointProjection {
         const S* inv = t.inverse_mass().data();
         const auto* m = &meshes;
         const auto* c = &capsules;
-        S* bound = use ? st.bound.data() + first : nullptr;
+        // per point: its bound to the muscles, then to the muscles and the bones
+        S* bound = use ? st.bound.data() + 2 * first : nullptr;
         const Points<S> at = use ? points_in_blocks(st.at.data(), fat_points).sub(first, x.size) : Points<S>{};
         for_each(scene.execution(), x.size, [=](index i) {
           if (inv[i] == 0) return;
-          if (use && fresh) bound[i] = detail::distance_bound(*m, x.get(i)), at.set(i, x.get(i));
-          // outside every muscle for sure while bound - drift - |p - at| > 0
-          auto outside = [&](const vec3& p) { return use && bound[i] - drift - (p - at.get(i)).norm() > 0; };
+          if (use && fresh) {
+            bound[2 * i] = detail::distance_bound(*m, x.get(i));
+            bound[2 * i + 1] = std::min(bound[2 * i], detail::capsule_bound(*c, x.get(i)));
+            at.set(i, x.get(i));
+          }
+          // outside every muscle (and bone) for sure while bound - drift - |p - at| > 0
+          auto outside = [&](const vec3& p) { return use && bound[2 * i] - muscle_drift - (p - at.get(i)).norm() > 0; };
+          if (use && bound[2 * i + 1] - drift - (x.get(i) - at.get(i)).norm() > 0) return;
           detail::fat_out(*m, *c, off, x, v, i, outside);
         });
         first += x.size;

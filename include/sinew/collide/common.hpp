@@ -40,6 +40,21 @@ struct is_fat : std::false_type {};
 template <class T>
 struct is_fat<T, std::enable_if_t<T::collides_with_muscles>> : std::true_type {};
 
+template <class T, class = void>
+struct has_update_surface : std::false_type {};
+template <class T>
+struct has_update_surface<T, std::void_t<decltype(&T::update_surface)>> : std::true_type {};
+
+/// Muscle m's surface of tissue t follows its axis x: through t.update_surface where the tissue
+/// has it, else t.after_step (every surface).
+template <class T, class S>
+void update_surface(T& t, index m, const Pose<S>* poses, Points<const S> x) {
+  if constexpr (has_update_surface<T>::value)
+    t.update_surface(m, poses, x);
+  else
+    t.after_step(poses, x);
+}
+
 /// A closed triangle mesh with its bounds, and the velocity of the axis it surrounds.
 template <class S>
 struct MeshView {
@@ -150,17 +165,43 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
 /// 2 K per segment, ring by ring).
 template <class S>
 S slab_winding_number(const MeshView<S>& mesh, index r, const Eigen::Matrix<S, 3, 1>& p) {
-  const index K = mesh.ring_vertices, v0 = mesh.first_vertex;
-  S w = winding_number(p, mesh.vertices, mesh.triangles, mesh.first_triangle + 2 * K * r,
-                       mesh.first_triangle + 2 * K * (r + 1));
-  const Eigen::Matrix<S, 3, 1> c0 = mesh.axis.get(r), c1 = mesh.axis.get(r + 1);
-  for (index k = 0; k < K; ++k) {
-    const index a = v0 + r * K + k, b = v0 + r * K + (k + 1) % K;
-    // ring r closes the slab facing back (as the surface's first cap), ring r + 1 facing on
-    w += geometry::solid_angle_fraction<S>(p, c0, mesh.vertices.get(b), mesh.vertices.get(a));
-    w += geometry::solid_angle_fraction<S>(p, c1, mesh.vertices.get(a + K), mesh.vertices.get(b + K));
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const index K = mesh.ring_vertices, first = mesh.first_vertex + r * K;
+  // each of the slab's 2 K + 2 points once, from p, with its length: local 0..K-1 ring r,
+  // K..2K-1 ring r + 1, 2K and 2K+1 the axis points
+  constexpr index small = 64;
+  vec3 d_small[small + 2];
+  S l_small[small + 2];
+  std::vector<vec3> d_big;
+  std::vector<S> l_big;
+  vec3* d = d_small;
+  S* l = l_small;
+  if (2 * K > small) {
+    d_big.resize(std::size_t(2 * K + 2)), l_big.resize(std::size_t(2 * K + 2));
+    d = d_big.data(), l = l_big.data();
   }
-  return w;
+  for (index j = 0; j < 2 * K; ++j) d[j] = mesh.vertices.get(first + j) - p;
+  d[2 * K] = mesh.axis.get(r) - p, d[2 * K + 1] = mesh.axis.get(r + 1) - p;
+  for (index j = 0; j < 2 * K + 2; ++j) l[j] = detail::sqrt_hd(d[j].squaredNorm());
+  auto omega = [&](index i, index j, index k) {
+    const vec3 &x = d[i], &y = d[j], &z = d[k];
+    const S num = x.dot(y.cross(z));
+    const S den = l[i] * l[j] * l[k] + x.dot(y) * l[k] + y.dot(z) * l[i] + z.dot(x) * l[j];
+    return geometry::atan2_approx(num, den);
+  };
+  S w = 0;
+  // the side: the mesh's own triangles (MuscleSurface's order, 2 K per segment), then the fans:
+  // ring r closes the slab facing back (as the surface's first cap), ring r + 1 facing on
+  for (index t = mesh.first_triangle + 2 * K * r; t < mesh.first_triangle + 2 * K * (r + 1); ++t) {
+    const auto& tri = mesh.triangles[t];
+    w += omega(tri[0] - first, tri[1] - first, tri[2] - first);
+  }
+  for (index k = 0; k < K; ++k) {
+    const index a = k, b = (k + 1) % K;
+    w += omega(2 * K, b, a);
+    w += omega(2 * K + 1, a + K, b + K);
+  }
+  return w / S(2 * M_PI);  // each atan2 is half its triangle's solid angle
 }
 
 /// Whether p lies inside mesh: the sum of the winding numbers of the slabs whose box and capsule
@@ -291,6 +332,16 @@ bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Po
   const vec3 target = c + n * (clearance + offset);
   place(x, v, i, target, n, cap.pose->point_velocity(target));
   return true;
+}
+
+/// A lower bound on the distance from p to every bone capsule (<= 0 where p may be in one): the
+/// distance to the capsule's axis less its radius.
+template <class S>
+S capsule_bound(const std::vector<CapsuleView<S>>& capsules, const Eigen::Matrix<S, 3, 1>& p) {
+  S bound = S(1e30);
+  for (const auto& c : capsules)
+    bound = std::min(bound, (p - geometry::closest_on_segment<S>(p, c.a, c.b)).norm() - c.radius);
+  return bound;
 }
 
 /// A lower bound on the distance from p to every muscle of `meshes` (0 where p is in one). Per

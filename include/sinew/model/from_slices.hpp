@@ -29,8 +29,11 @@ struct SliceModelOptions {
   /// slice with n = round(fat.ring_spacing / slice spacing), or `slices` of them if > 0.
   FatOptions<S> fat;
   int slices = 0;
-  index muscle_rays = 12;   ///< polygon vertices per muscle ring
-  index segments = 8;       ///< springs per muscle chain
+  index muscle_rays = 12;  ///< polygon vertices per muscle ring
+  /// Springs per muscle chain: the chain's fastest mode, about 2 n sqrt(k_m (n + 1) / (n m)),
+  /// bounds the step (docs/model.md, "The muscle chain's step"); with 6 the knee is stable at
+  /// dt = 6e-4 s.
+  index segments = 6;
   S zeta = S(0.2);          ///< damping ratio of each muscle spring
   S muscle_density = 1060;  ///< [kg/m^3] (Mendez & Keys 1960): mass = voxel volume x density
   /// Each muscle label's attachment bones, F_max, stiffness and role, by name (the attachment
@@ -41,6 +44,12 @@ struct SliceModelOptions {
                                                             {"tibia", LegNames::shank},
                                                             {"fibula", LegNames::shank},
                                                             {"patella", LegNames::patella}};
+  /// The default fat lattice from slices: 16 rays, a ring every 2 cm (about a third of
+  /// leg_fat's points; docs/benchmarks.md, "Skin quality").
+  SliceModelOptions() {
+    fat.rays = 16;
+    fat.ring_spacing = S(0.02);
+  }
 };
 
 namespace detail {

@@ -121,8 +121,13 @@ class MuscleSurface {
 
   /// Places every vertex for the axis points `axis` and bone poses `poses`.
   void update(Points<const S> axis, const Pose<S>* poses) {
+    for (index m = 0; m < muscle_count(); ++m) update(axis, poses, m);
+  }
+
+  /// Places the vertices of muscle m only.
+  void update(Points<const S> axis, const Pose<S>* poses, index m) {
     const Points<S> out{x_.data(), y_.data(), z_.data(), index(x_.size())};
-    for (index m = 0; m < muscle_count(); ++m) {
+    {
       const auto um = static_cast<std::size_t>(m);
       const SurfaceSpec<S>& sp = specs_[um];
       const index f = chain(m).first, n = chain(m).segments, K = sp.ring_vertices;

@@ -142,6 +142,10 @@ class SpringMuscle {
   void after_step(const Pose<S>* poses, Points<const S> x) {
     if (surface_) surface_->update(x, poses);
   }
+  /// Muscle m's surface follows its axis (after a collision rule moved some of its points).
+  void update_surface(index m, const Pose<S>* poses, Points<const S> x) {
+    if (surface_) surface_->update(x, poses, m);
+  }
 
   /// Sets the activation of muscle m; a must lie in [0, 1].
   void set_activation(index m, S a) {
