@@ -50,6 +50,14 @@ sinew::io::SliceStack small_phantom() {
   return st;
 }
 
+/// The knee model of the tests: from the small phantom, 12 fat rays, a ring every 3 cm.
+sinew::model::KneeModel<S> small_model() {
+  sinew::model::SliceModelOptions<S> o;
+  o.fat.rays = 12;
+  o.fat.ring_spacing = 0.03;
+  return sinew::model::knee_model_from_slices<S>(small_phantom(), {}, o);
+}
+
 }  // namespace
 
 TEST_CASE("Fat rays: inner end at the outermost bone or muscle border, outer end at the skin", "[model]") {
@@ -153,11 +161,7 @@ TEST_CASE("Phantom: each muscle's volume is its mass in the table over muscle de
 }
 
 TEST_CASE("Knee model from slices: the muscles, the fat and their rest state", "[model]") {
-  const sinew::io::SliceStack st = small_phantom();
-  sinew::model::SliceModelOptions<S> o;
-  o.fat.rays = 12;
-  o.fat.ring_spacing = 0.03;
-  const auto model = sinew::model::knee_model_from_slices<S>(st, {}, o);
+  const auto model = small_model();
   // 67 slices of 1 cm, every third kept: 23 rings of 12 rays, two points a ray, 22 x 12 elements
   CHECK(model.fat.point_count() == 23 * 12 * 2);
   CHECK(model.fat.element_count() == 22 * 12);
@@ -178,13 +182,9 @@ TEST_CASE("Knee model from slices: the muscles, the fat and their rest state", "
 }
 
 TEST_CASE("Knee model from slices: a short flexion flexes the knee, keeps volumes and the fat out", "[model]") {
-  const sinew::io::SliceStack st = small_phantom();
-  sinew::model::SliceModelOptions<S> o;
-  o.fat.rays = 12;
-  o.fat.ring_spacing = 0.03;
-  const auto model = sinew::model::knee_model_from_slices<S>(st, {}, o);
+  const auto model = small_model();
   sinew::SceneOptions<S> so;
-  so.dt = 5e-4;
+  so.dt = 6e-4;
   so.check_interval = 10;
   sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial, sinew::SpringMuscle<S>,
                sinew::ShapeMatchingSkin<S>>
@@ -231,11 +231,7 @@ TEST_CASE("Knee model from slices: what it cannot build is reported with the fil
 TEST_CASE("Knee model from slices: the projection's distance bounds skip only points it would not move", "[model]") {
   // the bounds are exact (docs/model.md): reusing them for 16 steps, or for 3, gives bitwise
   // the state of testing every point every step
-  const sinew::io::SliceStack st = small_phantom();
-  sinew::model::SliceModelOptions<S> o;
-  o.fat.rays = 12;
-  o.fat.ring_spacing = 0.03;
-  const auto model = sinew::model::knee_model_from_slices<S>(st, {}, o);
+  const auto model = small_model();
   std::vector<std::vector<S>> states;
   for (const int reuse : {0, 16, 3}) {
     sinew::SceneOptions<S> so;

@@ -67,7 +67,7 @@ struct MeshView {
   std::vector<std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>>> slabs;
   /// Each slab's squared radius about its axis segment (axis points r, r + 1): the capsule of
   /// that radius holds every vertex of the slab's closed surface, so, being convex, the slab.
-  std::vector<S> slab_radius2;
+  std::vector<S> slab_radius2{};
   index first_vertex = 0, last_vertex = 0;  ///< this muscle's vertices in `vertices`
   index first_axis_point = 0;               ///< its axis points in its tissue's state
   index ring_vertices = 0;
