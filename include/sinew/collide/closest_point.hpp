@@ -36,6 +36,8 @@ struct ClosestPointProjection {
     std::vector<S> at;       ///< fat positions the bounds were taken at (x, y, z blocks)
     std::vector<S> muscles;  ///< muscle vertices and axis points then, mesh by mesh, and capsule ends
     int age = -1;            ///< steps since the bounds were taken; < 0: not yet
+    S drift = 0;             ///< the largest move of a muscle vertex, axis point or capsule end since [m]
+    S muscle_drift = 0;      ///< the same for the muscles alone [m]
   };
 
   template <class Scene>
@@ -98,6 +100,7 @@ struct ClosestPointProjection {
         st.age = 0;
       }
       ++st.age;
+      st.drift = drift, st.muscle_drift = muscle_drift;
     }
     // fat points out of the muscles and the bones
     index first = 0;
