@@ -7,7 +7,9 @@ check_cxx_compiler_flag(-march=native SINEW_HAVE_MARCH_NATIVE)
 add_executable(knee_flexion knee_flexion/main.cpp)
 target_link_libraries(knee_flexion PRIVATE sinew::sinew sinew_warnings)
 if(SINEW_EXAMPLES_NATIVE AND SINEW_HAVE_MARCH_NATIVE)
-  target_compile_options(knee_flexion PRIVATE -O3 -march=native)
+  # GCC 12 warns maybe-uninitialized inside its own avx512fintrin.h for Eigen's code (a false
+  # positive of the header's intrinsics, not ours)
+  target_compile_options(knee_flexion PRIVATE -O3 -march=native $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 
 add_executable(custom_integrator custom_integrator/main.cpp)

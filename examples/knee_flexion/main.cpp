@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 struct Args {
   std::string input;    // manifest or folder; empty: generate the phantom
   S duration = 3.0;     // [s]
-  S dt = 5e-4;          // [s]
+  S dt = 6e-4;          // [s]
   S activation = 0.85;  // peak activation of the biceps femoris
   S report = 0.1;       // table interval [s]
   std::string out = "out/knee";
@@ -40,9 +40,10 @@ void usage() {
       "knee_flexion [options]: the knee flexion of the paper, from labelled slices\n"
       "\n"
       "Input and model\n"
-      "  --input PATH       a slice-stack manifest (docs/slices.md), or a folder holding\n"
-      "                     manifest.txt; it names PGM/PNG slices or one NRRD volume. Default:\n"
-      "                     the built-in leg phantom, written to OUT/phantom and read back\n"
+      "  --input PATH       a slice-stack manifest (docs/slices.md), a folder holding\n"
+      "                     manifest.txt, or an NRRD label volume with a manifest.txt beside it\n"
+      "                     that names it; the manifest names PGM/PNG slices or one NRRD volume.\n"
+      "                     Default: the built-in leg phantom, written to OUT/phantom, read back\n"
       "  --slices N         slices kept for the lattices, spread evenly (default: every n-th\n"
       "                     slice, n = ring spacing / slice spacing)\n"
       "  --ring-spacing S   distance between kept slices in metres when --slices is not given\n"
@@ -154,10 +155,21 @@ sinew::io::SliceStack load_input(const Args& a, std::string& source) {
   if (a.input.empty()) {
     manifest = sinew::io::write_slice_stack(sinew::model::leg_phantom(), std::filesystem::path(a.out) / "phantom");
     source = "leg phantom, written to " + manifest.string();
-  } else {
-    if (std::filesystem::is_directory(manifest)) manifest /= "manifest.txt";
-    source = manifest.string();
+    return sinew::io::load_slice_stack(manifest);
   }
+  if (std::filesystem::is_directory(manifest)) manifest /= "manifest.txt";
+  const std::string ext = manifest.extension().string();
+  if (ext == ".nrrd" || ext == ".nhdr") {
+    // a label volume: its labels come from the manifest.txt beside it, which must name it
+    const std::filesystem::path volume = manifest;
+    manifest = volume.parent_path() / "manifest.txt";
+    if (!std::filesystem::exists(manifest) ||
+        std::filesystem::absolute(sinew::io::read_manifest(manifest).volume) != std::filesystem::absolute(volume))
+      throw sinew::InvalidInput("knee_flexion: " + volume.string() +
+                                ": a label volume needs a manifest.txt beside it with the line 'volume " +
+                                volume.filename().string() + "' and its labels (docs/slices.md)");
+  }
+  source = manifest.string();
   return sinew::io::load_slice_stack(manifest);
 }
 
