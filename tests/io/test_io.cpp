@@ -147,6 +147,13 @@ TEST_CASE("Slice stack: the manifest's version and statements are checked", "[io
   write_text(dir / "m.txt", "sinew-slices 1\nspacing 1 1 1\nlabel 3 fat\nslice a.pgm\nvolume v.nrrd\n");
   CHECK_THROWS_WITH(sinew::io::read_manifest(dir / "m.txt"), Contains("either slice lines or one volume line"));
   CHECK_THROWS_WITH(sinew::io::read_manifest(dir / "none.txt"), Contains("none.txt: cannot open"));
+  // the optional origin: three finite numbers, 0 0 0 without it
+  write_text(dir / "m.txt", "sinew-slices 1\nspacing 1 1 1\norigin 0.1 -0.2\nlabel 3 fat\nslice a.pgm\n");
+  CHECK_THROWS_WITH(sinew::io::read_manifest(dir / "m.txt"), Contains("line 3: origin needs three finite numbers"));
+  write_text(dir / "m.txt", "sinew-slices 1\nspacing 1 1 1\norigin 0.1 -0.2 0.3\nlabel 3 fat\nslice a.pgm\n");
+  CHECK(sinew::io::read_manifest(dir / "m.txt").origin == std::array<double, 3>{0.1, -0.2, 0.3});
+  write_text(dir / "m.txt", "sinew-slices 1\nspacing 1 1 1\nlabel 3 fat\nslice a.pgm\n");
+  CHECK(sinew::io::read_manifest(dir / "m.txt").origin == std::array<double, 3>{0, 0, 0});
 }
 
 TEST_CASE("Slice stack: an NRRD volume loads, and a truncated one names the offset", "[io]") {
