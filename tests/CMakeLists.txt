@@ -17,7 +17,8 @@ set(SINEW_TEST_SOURCES
   model/test_knee.cpp
   model/test_polygons.cpp
   model/test_slices_model.cpp
-  scene/test_scene.cpp)
+  scene/test_scene.cpp
+  scene/test_stability.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})

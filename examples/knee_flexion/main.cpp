@@ -178,6 +178,7 @@ struct Outcome {
   S max_angle = 0, worst_ratio = 1, worst_muscle = 0, max_penetration = 0;
   S peak_force[2] = {0, 0};
   sinew::index worst_inverted = 0, steps = 0;
+  S suggested_dt = 0;  ///< sinew::suggest_dt of the scene [s]
   Clock::time_point start{};
   double wall = -1;  ///< [s]; < 0 while running
 };
@@ -194,6 +195,10 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out)
   if (args.threads > 1) exec.serial_below = 1024;  // the knee's passes are a few thousand points
   Scene scene(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
 
+  out.suggested_dt = sinew::suggest_dt(scene);
+  if (args.dt > out.suggested_dt)
+    std::fprintf(stderr, "knee_flexion: dt %.3g s is above suggest_dt's %.3g s (docs/model.md, \"A stable step\")\n",
+                 args.dt, out.suggested_dt);
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
   auto& m = scene.template tissue<0>();
@@ -283,9 +288,9 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
               long(model.fat.element_count()), long(a.model.fat.rays));
   for (sinew::index i = 0; i < model.muscles.muscle_count(); ++i)
     std::printf("%s %s %.0f g", i ? "," : "", model.muscles.muscle(i).name.c_str(), 1e3 * model.muscles.muscle(i).mass);
-  std::printf("\nrun        %s, %s rule, dt %.3g s, %ld of %ld steps, %d thread%s\n", a.integrator.c_str(),
-              a.collision.c_str(), a.dt, long(o.steps), long(std::llround(a.duration / a.dt)), a.threads,
-              a.threads > 1 ? "s" : "");
+  std::printf("\nrun        %s, %s rule, dt %.3g s (suggest_dt %.3g s), %ld of %ld steps, %d thread%s\n",
+              a.integrator.c_str(), a.collision.c_str(), a.dt, o.suggested_dt, long(o.steps),
+              long(std::llround(a.duration / a.dt)), a.threads, a.threads > 1 ? "s" : "");
   std::printf("speed      %.2f s wall, %.0f steps/s, %.2f x real time\n", wall, double(o.steps) / wall,
               double(o.steps) * a.dt / wall);
   std::printf("knee       peak flexion %.1f deg; peak biceps femoris force %.0f N (long), %.0f N (short)\n",

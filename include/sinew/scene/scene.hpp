@@ -102,6 +102,7 @@ class BasicScene {
  public:
   using scalar = S;
   using vec3 = Eigen::Matrix<S, 3, 1>;
+  using integrator_type = Integrator;
   static constexpr std::size_t tissue_count = sizeof...(Tissues);
 
   /// Builds the scene at its initial pose. Throws InvalidInput for bad options or for tissues

@@ -25,6 +25,15 @@ struct TissueEnergy {
   }
 };
 
+/// A bound on a tissue's fastest mode, for suggest_dt (scene/stability.hpp): angular frequency
+/// [rad/s], its damping ratio, and where it is. A tissue may offer `fastest_mode()`.
+template <class S>
+struct FastestMode {
+  S omega = 0;
+  S zeta = 0;
+  std::string where;
+};
+
 namespace detail {
 
 struct probe_sink {

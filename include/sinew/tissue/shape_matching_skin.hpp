@@ -213,6 +213,21 @@ class ShapeMatchingSkin {
     return k;
   }
 
+  /// A bound on the fastest mode of the lattice: at each free point its own pull, share K_i / m
+  /// (K_i the sum of its elements' k_e), doubled for its neighbours' (Gershgorin), and the damping
+  /// ratio of the same bound on its dampers (docs/model.md, "A stable step").
+  FastestMode<S> fastest_mode() const {
+    FastestMode<S> best;
+    for (index i = 0; i < point_count(); ++i) {
+      const auto p = static_cast<std::size_t>(i);
+      if (inv_mass_[p] == 0) continue;
+      const S w = share_[p] * inv_mass_[p], omega = std::sqrt(S(2) * k_sum_[p] * w);
+      if (omega > best.omega)
+        best = {omega, S(2) * d_sum_[p] * w / (S(2) * omega), spec_.name + " point " + std::to_string(i)};
+    }
+    return best;
+  }
+
   /// Moves the attached points with their bones.
   void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const {
     for (std::size_t j = 0; j < spec_.attached.size(); ++j) {

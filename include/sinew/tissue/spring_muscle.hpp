@@ -323,6 +323,28 @@ class SpringMuscle {
   const std::vector<S>& spring_stiffness() const { return k_; }
   const std::vector<S>& inverse_mass() const { return inv_mass_; }
 
+  /// A bound on the fastest mode of the chains (after bind): at each free point, Gershgorin's
+  /// bound on M^-1 K, omega^2 <= 2 (k_left + k_right) / m, and the damping ratio of the same
+  /// bound on M^-1 D (docs/model.md, "A stable step"); the point with the largest omega.
+  FastestMode<S> fastest_mode() const {
+    FastestMode<S> best;
+    for (index m = 0; m < muscle_count(); ++m) {
+      const index f = first_point(m), n = muscle(m).segments;
+      for (index i = 0; i <= n; ++i) {
+        const auto p = static_cast<std::size_t>(f + i);
+        if (inv_mass_[p] == 0) continue;
+        S k = 0, d = 0;
+        if (i > 0) k += k_[p - 1], d += damping_[p - 1];
+        if (i < n) k += k_[p], d += damping_[p];
+        const S omega = std::sqrt(S(2) * k * inv_mass_[p]);
+        if (omega > best.omega)
+          best = {omega, S(2) * d * inv_mass_[p] / (S(2) * omega),
+                  "muscle '" + muscle(m).name + "', point " + std::to_string(i)};
+      }
+    }
+    return best;
+  }
+
  private:
   vec3 end_position(const Attachment<S>& at, const Pose<S>* poses, const vec3& fallback) const {
     return at.bone >= 0 ? poses[at.bone].point(at.local) : fallback;
