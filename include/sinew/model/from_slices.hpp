@@ -131,9 +131,8 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
         throw InvalidInput(frame.where(present[i - 1] + 1) + ": " + who + " is missing from this slice, between its " +
                            "first and last: a muscle must occupy one run of slices");
     if (present.size() < 2) throw InvalidInput(mf.path.string() + ": " + who + " occupies fewer than two slices");
-    const auto km =
-        std::find_if(o.muscles.begin(), o.muscles.end(), [&](const KneeMuscle<S>& m) { return info.name == m.name; });
-    if (km == o.muscles.end())
+    const KneeMuscle<S>* km = find_knee_muscle(o.muscles, info.name);
+    if (km == nullptr)
       throw InvalidInput(mf.path.string() + ": " + who +
                          " has no entry in SliceModelOptions::muscles (attachment bones, F_max, stiffness)");
     // the polygons of its first and last slice and of the kept slices between

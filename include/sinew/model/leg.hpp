@@ -147,6 +147,14 @@ std::vector<KneeMuscle<S>> knee_muscle_table() {
   };
 }
 
+/// The entry of `table` named `name`, or nullptr where there is none.
+template <class S>
+const KneeMuscle<S>* find_knee_muscle(const std::vector<KneeMuscle<S>>& table, const std::string& name) {
+  for (const KneeMuscle<S>& km : table)
+    if (name == km.name) return &km;
+  return nullptr;
+}
+
 /// The damper of each spring of a chain of `segments` springs (whole-muscle stiffness k_m, mass
 /// m split over segments + 1 points) for the damping ratio zeta of one spring with one point:
 /// D = 2 zeta sqrt(k m_p), k = segments k_m, m_p = m / (segments + 1).

@@ -120,9 +120,10 @@ inline io::SliceStack leg_phantom(const PhantomOptions& o = {}) {
   std::vector<double> peak;
   for (std::size_t i = 0; i < muscles.size(); ++i) {
     m.labels[int(L::first_muscle + i)] = {TissueKind::muscle, muscles[i].name, 0};
-    const auto it = std::find_if(table.begin(), table.end(),
-                                 [&](const KneeMuscle<double>& km) { return std::string(km.name) == muscles[i].name; });
-    peak.push_back(phantom_peak_radial(muscles[i], it->mass));
+    const KneeMuscle<double>* km = find_knee_muscle(table, muscles[i].name);
+    if (km == nullptr)
+      throw std::logic_error(std::string("leg_phantom: ") + muscles[i].name + " is not in the muscle table");
+    peak.push_back(phantom_peak_radial(muscles[i], km->mass));
   }
   st.size = {n, n, slices};
   st.labels.assign(std::size_t(n) * std::size_t(n) * std::size_t(slices), L::background);
