@@ -1,12 +1,21 @@
 #!/usr/bin/env bash
-# Installs the Debian packages that sinew's build and tests need and that are missing.
+# Installs the Debian packages that sinew's build and tests need and that are missing, and the
+# viewer's npm packages (three.js; with --test also the glTF-Validator and playwright-core).
 # Works as root, or as a normal user through sudo; running it twice installs nothing twice.
+#   scripts/setup.sh          what the knee example and its viewer need
+#   scripts/setup.sh --test   and what the tests and scripts/figures.sh need: clang-format,
+#                             python3-meshio, python3-matplotlib, chromium
 set -euo pipefail
 
 pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev libpng-dev)
+test=0
 if [ "${1:-}" = "--test" ]; then
-  pkgs+=(clang-format)
+  test=1
+  pkgs+=(clang-format python3-meshio python3-matplotlib chromium)
 fi
+# Node.js and npm for the viewer's packages, from Debian unless the machine has them already
+command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
+command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 
 missing=()
 for p in "${pkgs[@]}"; do
@@ -16,17 +25,32 @@ for p in "${pkgs[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all packages present (${pkgs[*]})"
-  exit 0
+else
+  if [ "$(id -u)" -eq 0 ]; then
+    as_root=()
+  elif command -v sudo >/dev/null 2>&1; then
+    as_root=(sudo)
+  else
+    echo "setup: missing ${missing[*]}; run as root or install sudo" >&2
+    exit 1
+  fi
+  echo "setup: installing ${missing[*]}"
+  "${as_root[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-if [ "$(id -u)" -eq 0 ]; then
-  as_root=()
-elif command -v sudo >/dev/null 2>&1; then
-  as_root=(sudo)
-else
-  echo "setup: missing ${missing[*]}; run as root or install sudo" >&2
-  exit 1
-fi
-echo "setup: installing ${missing[*]}"
-"${as_root[@]}" apt-get update -qq
-DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# the viewer's packages, at the versions of examples/viewer/package-lock.json
+viewer="$(dirname "$0")/../examples/viewer"
+need=(three)
+[ "$test" -eq 1 ] && need+=(gltf-validator playwright-core)
+for p in "${need[@]}"; do
+  if [ ! -f "$viewer/node_modules/$p/package.json" ]; then
+    echo "setup: installing the viewer's npm packages (examples/viewer/package-lock.json)"
+    if [ "$test" -eq 1 ]; then
+      (cd "$viewer" && npm ci --no-audit --no-fund --loglevel=error)
+    else
+      (cd "$viewer" && npm ci --omit=dev --no-audit --no-fund --loglevel=error)
+    fi
+    break
+  fi
+done

@@ -14,6 +14,7 @@ set(SINEW_TEST_SOURCES
   tissue/test_shape_matching.cpp
   collide/test_collision.cpp
   io/test_io.cpp
+  io/test_animation.cpp
   model/test_knee.cpp
   model/test_polygons.cpp
   model/test_slices_model.cpp
@@ -95,3 +96,50 @@ foreach(page IN ITEMS integrator tissue collision execution)
       "-DFLAGS=-std=c++17 -fopenmp -I${PROJECT_SOURCE_DIR}/include -I${EIGEN3_INCLUDE_DIR}"
       -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_snippet.cmake)
 endforeach()
+
+# the animation files of a short knee run, checked by independent tools: the Khronos
+# glTF-Validator (npm), Debian's python3-meshio, and the viewer in Debian's headless Chromium;
+# each reports itself skipped (exit 77) where its tool is missing. scripts/setup.sh --test
+# installs them all.
+if(TARGET knee_flexion)
+  set(anim ${CMAKE_CURRENT_BINARY_DIR}/animation)
+  set(viewer ${PROJECT_SOURCE_DIR}/examples/viewer)
+  find_program(SINEW_NODE node)
+  find_program(SINEW_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  add_test(NAME "animation: a short knee run writes the glTF and the ParaView series"
+    COMMAND knee_flexion --duration 0.6 --fps 20 --out ${anim}/run)
+  set_tests_properties("animation: a short knee run writes the glTF and the ParaView series" PROPERTIES
+    FIXTURES_SETUP animation)
+  if(SINEW_NODE)
+    add_test(NAME "animation: the .glb passes the Khronos glTF-Validator with zero errors"
+      COMMAND ${SINEW_NODE} ${viewer}/tools/validate.mjs ${anim}/run/knee_flexion.glb)
+    add_test(NAME "animation: the glTF-Validator finds the errors of a truncated .glb"
+      COMMAND sh -c "head -c 4000 '${anim}/run/knee_flexion.glb' > '${anim}/truncated.glb' && \
+        '${SINEW_NODE}' '${viewer}/tools/validate.mjs' --expect-errors '${anim}/truncated.glb'")
+    add_test(NAME "animation: the viewer plays the .glb in headless Chromium"
+      COMMAND ${SINEW_NODE} ${viewer}/tools/e2e.mjs --glb ${anim}/run/knee_flexion.glb)
+  else()
+    foreach(what IN ITEMS "the .glb passes the Khronos glTF-Validator with zero errors"
+                          "the glTF-Validator finds the errors of a truncated .glb"
+                          "the viewer plays the .glb in headless Chromium")
+      add_test(NAME "animation: ${what}" COMMAND sh -c "echo 'SKIP: Node.js not found'; exit 77")
+    endforeach()
+  endif()
+  if(SINEW_DEBIAN_PYTHON)
+    add_test(NAME "animation: meshio reads back every file of the ParaView series"
+      COMMAND ${SINEW_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/io/check_vtk.py ${anim}/run/knee_flexion.pvd 11)
+  else()
+    add_test(NAME "animation: meshio reads back every file of the ParaView series"
+      COMMAND sh -c "echo 'SKIP: no /usr/bin/python3 (Debian python3-meshio)'; exit 77")
+  endif()
+  set(anim_tests
+    "animation: the .glb passes the Khronos glTF-Validator with zero errors"
+    "animation: the glTF-Validator finds the errors of a truncated .glb"
+    "animation: the viewer plays the .glb in headless Chromium"
+    "animation: meshio reads back every file of the ParaView series")
+  set_tests_properties(${anim_tests} PROPERTIES FIXTURES_REQUIRED animation SKIP_RETURN_CODE 77)
+  # a run that goes unstable keeps the frames before the failure, and says where it stopped
+  add_test(NAME "animation: an unstable run writes the frames before the failure"
+    COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/unstable -DNODE=${SINEW_NODE}
+      -DVALIDATE=${viewer}/tools/validate.mjs -P ${CMAKE_CURRENT_SOURCE_DIR}/io/unstable_run.cmake)
+endif()

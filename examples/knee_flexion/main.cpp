@@ -1,7 +1,8 @@
 // The paper's experiment end to end: the leg phantom's slices (or your own) are loaded, the knee
 // model is built from them, the biceps femoris contracts and flexes the knee while the four heads
 // of the quadriceps stay passive and are deformed by the motion and by the fat. Prints a table of
-// diagnostics and a summary, writes CSV.
+// diagnostics and a summary; writes CSV, the animation as glTF (.glb, for examples/viewer and
+// other glTF viewers) and a ParaView series (.pvd of VTK files).
 #include <unistd.h>
 
 #include <algorithm>
@@ -32,6 +33,8 @@ struct Args {
   std::string integrator = "semi-implicit";
   std::string collision = "projection";
   int threads = 1;
+  double fps = 30;       // animation frames per simulated second
+  int max_frames = 300;  // at most this many frames (the interval widens for long runs)
   sinew::model::SliceModelOptions<S> model;
 };
 
@@ -65,7 +68,11 @@ void usage() {
       "  --threads N        OpenMP threads (default 1)\n"
       "\n"
       "Output\n"
-      "  --out DIR          output folder for knee_flexion.csv (default out/knee)\n"
+      "  --out DIR          output folder (default out/knee): knee_flexion.csv, the animation\n"
+      "                     knee_flexion.glb (glTF 2.0) and knee_flexion.pvd with the folder\n"
+      "                     knee_flexion_vtk (ParaView)\n"
+      "  --fps F            animation frames per simulated second (default 30)\n"
+      "  --max-frames N     at most N frames; longer runs get a wider interval (default 300)\n"
       "  --report S         interval of the printed table in seconds (default 0.1)\n"
       "  --help             this text");
 }
@@ -139,6 +146,11 @@ Args parse(int argc, char** argv) {
           number([](double d) { return d >= 1 && d == std::floor(d) && d <= 1024; }, "a whole number of at least 1"));
     } else if (k == "--out") {
       a.out = value();
+    } else if (k == "--fps") {
+      a.fps = number(positive, "a positive frame rate");
+    } else if (k == "--max-frames") {
+      a.max_frames = int(
+          number([](double d) { return d >= 2 && d == std::floor(d) && d <= 1e5; }, "a whole number of at least 2"));
     } else if (k == "--report") {
       a.report = number(positive, "a positive interval");
     } else {
@@ -180,12 +192,22 @@ struct Outcome {
   sinew::index worst_inverted = 0, steps = 0;
   S suggested_dt = 0;  ///< sinew::suggest_dt of the scene [s]
   Clock::time_point start{};
-  double wall = -1;  ///< [s]; < 0 while running
+  double wall = -1;   ///< [s]; < 0 while running
+  double output = 0;  ///< [s] of it spent recording and writing the animation
+};
+
+/// The animation: frames every `interval` seconds of simulated time, the ParaView series written
+/// as they come, the .glb at the end (or at a failure).
+struct Animation {
+  sinew::io::Recorder<S> recorder;
+  sinew::io::PvdSeries series;
+  double interval = 1.0 / 30;
+  std::filesystem::path glb;
 };
 
 /// The flexion with integrator I and collision rule Rule; returns the exit code.
 template <class I, class Rule>
-int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out) {
+int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
   using Scene = sinew::Scene<I, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
   sinew::SceneOptions<S> options;
   options.dt = args.dt;
@@ -242,6 +264,16 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out)
   const auto every = std::max<sinew::index>(1, static_cast<sinew::index>(std::llround(args.report / args.dt)));
   const bool tty = isatty(STDERR_FILENO) != 0;
   report();
+  double next_frame = 0;
+  auto frame = [&]() {
+    if (double(scene.time()) < next_frame - 0.5 * double(args.dt)) return;
+    const Clock::time_point t0 = Clock::now();
+    anim.recorder.capture(scene);
+    anim.series.write(anim.recorder.recording());
+    next_frame += anim.interval;
+    out.output += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  frame();
   const Clock::time_point start = out.start = Clock::now();
   Clock::time_point shown = start;
   for (sinew::index s = 1; s <= steps; ++s) {
@@ -250,6 +282,7 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out)
     out.steps = s;
     out.max_angle = std::max(out.max_angle, scene.joint_angle(knee));
     if (s % every == 0) report();
+    frame();
     const Clock::time_point now = Clock::now();
     if (now - shown > std::chrono::seconds(1) || (s == steps && tty)) {
       shown = now;
@@ -260,22 +293,57 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out)
   }
   if (tty) std::fputc('\n', stderr);
   out.wall = std::chrono::duration<double>(Clock::now() - start).count();
-  std::printf("table written to %s\n", csv_path.c_str());
   return 0;
 }
 
 template <class I>
-int with_rule(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out) {
-  if (a.collision == "full") return run<I, sinew::FullCollision>(a, model, out);
-  if (a.collision == "none") return run<I, sinew::NoCollision>(a, model, out);
-  return run<I, sinew::ClosestPointProjection>(a, model, out);
+int with_rule(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+  if (a.collision == "full") return run<I, sinew::FullCollision>(a, model, out, anim);
+  if (a.collision == "none") return run<I, sinew::NoCollision>(a, model, out, anim);
+  return run<I, sinew::ClosestPointProjection>(a, model, out, anim);
 }
 
-int dispatch(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out) {
-  if (a.integrator == "explicit-euler") return with_rule<sinew::ExplicitEuler>(a, model, out);
-  if (a.integrator == "verlet") return with_rule<sinew::VelocityVerlet>(a, model, out);
-  if (a.integrator == "rk4") return with_rule<sinew::RK4>(a, model, out);
-  return with_rule<sinew::SemiImplicitEuler>(a, model, out);
+int dispatch(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+  if (a.integrator == "explicit-euler") return with_rule<sinew::ExplicitEuler>(a, model, out, anim);
+  if (a.integrator == "verlet") return with_rule<sinew::VelocityVerlet>(a, model, out, anim);
+  if (a.integrator == "rk4") return with_rule<sinew::RK4>(a, model, out, anim);
+  return with_rule<sinew::SemiImplicitEuler>(a, model, out, anim);
+}
+
+/// The bones' display surfaces from the slices; a bone the radial polygons cannot describe is
+/// reported and left out of the animation (the simulation does not need it).
+std::vector<sinew::io::BoneMesh<S>> bone_meshes(const sinew::io::SliceStack& st, const Args& a,
+                                                const sinew::model::KneeModel<S>& model) {
+  try {
+    return sinew::model::bone_meshes_from_slices<S>(st, model.skeleton, a.model);
+  } catch (const sinew::InvalidInput& e) {
+    std::fprintf(stderr, "knee_flexion: the animation shows no bones: %s\n", e.what());
+    return {};
+  }
+}
+
+/// Writes the .glb of the frames recorded so far and says where the output is.
+void finish_animation(const Animation& anim) {
+  const sinew::io::Recording& rec = anim.recorder.recording();
+  if (rec.frames.empty()) return;
+  sinew::io::write_glb(anim.glb, rec);
+  std::printf("animation  %s (%ld frames, %.1f MB, t = 0 to %.2f s)\n", anim.glb.string().c_str(),
+              long(rec.frames.size()), double(std::filesystem::file_size(anim.glb)) / 1e6, rec.frames.back().time);
+  std::printf("paraview   %s (%zu frames of %zu meshes in %s)\n", anim.series.path().string().c_str(),
+              anim.series.frames_written(), rec.meshes.size(), anim.series.folder().string().c_str());
+  // the viewer is served from the current folder (the repository root), which must hold the file
+  const std::filesystem::path rel = std::filesystem::relative(anim.glb);
+  if (!rel.empty() && *rel.begin() != "..")
+    std::printf(
+        "view       python3 -m http.server 8000  (here, in the repository root), then open\n"
+        "           http://localhost:8000/examples/viewer/?file=/%s\n",
+        rel.generic_string().c_str());
+  else
+    std::printf(
+        "view       serve a folder that holds examples/viewer and %s, and open the viewer\n"
+        "           with ?file=<its path there> (docs/viewer.md)\n",
+        anim.glb.string().c_str());
+  std::printf("           or open the .glb in any glTF viewer; ParaView: File > Open the .pvd\n");
 }
 
 void summary(const Args& a, const std::string& source, const sinew::io::SliceStack& st,
@@ -291,15 +359,16 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
   std::printf("\nrun        %s, %s rule, dt %.3g s (suggest_dt %.3g s), %ld of %ld steps, %d thread%s\n",
               a.integrator.c_str(), a.collision.c_str(), a.dt, o.suggested_dt, long(o.steps),
               long(std::llround(a.duration / a.dt)), a.threads, a.threads > 1 ? "s" : "");
-  std::printf("speed      %.2f s wall, %.0f steps/s, %.2f x real time\n", wall, double(o.steps) / wall,
-              double(o.steps) * a.dt / wall);
+  const double sim = wall - o.output;
+  std::printf("speed      %.2f s wall: %.2f s stepping (%.0f steps/s, %.2f x real time), %.2f s writing frames\n", wall,
+              sim, double(o.steps) / sim, double(o.steps) * a.dt / sim, o.output);
   std::printf("knee       peak flexion %.1f deg; peak biceps femoris force %.0f N (long), %.0f N (short)\n",
               o.max_angle * 180 / M_PI, o.peak_force[0], o.peak_force[1]);
   std::printf("volumes    largest muscle volume change %.2f %%; worst fat element volume ratio %.3f\n",
               100 * o.worst_muscle, o.worst_ratio);
   std::printf("skin       most inverted fat elements at a report %ld; deepest fat point in a muscle %.3f mm\n",
               long(o.worst_inverted), 1e3 * o.max_penetration);
-  std::printf("output     %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
+  std::printf("table      %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
 }
 
 }  // namespace
@@ -310,6 +379,7 @@ int main(int argc, char** argv) {
   sinew::io::SliceStack stack;
   std::optional<sinew::model::KneeModel<S>> model;
   Outcome out;
+  std::optional<Animation> anim;
   try {
     args = parse(argc, argv);
     std::filesystem::create_directories(args.out);
@@ -318,13 +388,21 @@ int main(int argc, char** argv) {
     std::printf("model from %s: fat lattice %ld points, %ld elements; %s, %s rule\n", source.c_str(),
                 long(model->fat.point_count()), long(model->fat.element_count()), args.integrator.c_str(),
                 args.collision.c_str());
-    const int code = dispatch(args, *model, out);
+    const std::filesystem::path out_dir(args.out);
+    anim.emplace(Animation{
+        sinew::io::Recorder<S>(bone_meshes(stack, args, *model)), sinew::io::PvdSeries(out_dir / "knee_flexion.pvd"),
+        sinew::io::frame_interval(args.duration, args.fps, args.max_frames), out_dir / "knee_flexion.glb"});
+    const int code = dispatch(args, *model, out, *anim);
     summary(args, source, stack, *model, out, true);
+    finish_animation(*anim);
     return code;
   } catch (const sinew::Unstable& e) {
-    std::fprintf(stderr, "\n%s\nStopped at step %ld (t = %.4f s); the table holds the rows before the failure.\n",
+    std::fprintf(stderr,
+                 "\n%s\nStopped at step %ld (t = %.4f s); the table and the animation hold what came before the "
+                 "failure.\n",
                  e.what(), long(out.steps), double(out.steps) * args.dt);
     if (model) summary(args, source, stack, *model, out, false);
+    if (anim) finish_animation(*anim);
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());

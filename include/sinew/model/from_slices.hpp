@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "sinew/core/error.hpp"
+#include "sinew/io/recording.hpp"
 #include "sinew/io/slice_stack.hpp"
 #include "sinew/model/lattice.hpp"
 #include "sinew/model/leg.hpp"
@@ -236,6 +237,103 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
   finish_fat(fat, ring_z, ring_bone, knee_z, fo);
   ShapeMatchingSkin<S> skin(std::move(fat));
   return {std::move(sk), std::move(muscles), std::move(skin)};
+}
+
+/// A closed tube through `rings` (two or more, each the same count of points, in order along
+/// the tube), capped by fans around each end ring's centroid, with outward-facing triangles.
+template <class S>
+io::BoneMesh<S> tube_mesh(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& rings) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  sinew::detail::require(rings.size() >= 2 && rings[0].size() >= 3, "tube_mesh: needs two rings of 3 or more points");
+  const index n = static_cast<index>(rings.size()), K = static_cast<index>(rings[0].size());
+  io::BoneMesh<S> m;
+  for (const auto& r : rings) {
+    sinew::detail::require(static_cast<index>(r.size()) == K, "tube_mesh: every ring needs the same count of points");
+    m.vertices.insert(m.vertices.end(), r.begin(), r.end());
+  }
+  for (const index ring : {index(0), n - 1}) {
+    vec3 c = vec3::Zero();
+    for (const vec3& p : rings[std::size_t(ring)]) c += p / S(K);
+    m.vertices.push_back(c);
+  }
+  auto at = [&](index i, index k) { return i * K + (k % K); };
+  const index c0 = n * K, c1 = n * K + 1;
+  for (index i = 0; i + 1 < n; ++i)
+    for (index k = 0; k < K; ++k) {
+      m.triangles.push_back({at(i, k), at(i, k + 1), at(i + 1, k)});
+      m.triangles.push_back({at(i, k + 1), at(i + 1, k + 1), at(i + 1, k)});
+    }
+  for (index k = 0; k < K; ++k) {
+    m.triangles.push_back({c0, at(0, k + 1), at(0, k)});
+    m.triangles.push_back({c1, at(n - 1, k), at(n - 1, k + 1)});
+  }
+  // outward: the enclosed volume (divergence theorem) must come out positive
+  S volume = 0;
+  for (const auto& t : m.triangles)
+    volume += m.vertices[std::size_t(t[0])].dot(m.vertices[std::size_t(t[1])].cross(m.vertices[std::size_t(t[2])]));
+  if (volume < 0)
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  return m;
+}
+
+/// Display surfaces of the bones of a slice stack, for the animation (io::Recorder): each run of
+/// slices of each bone label becomes a tube (tube_mesh) through its radial polygons (`rays`
+/// vertices) in the first and last slice of the run and in the kept slices between (o.slices,
+/// o.fat.ring_spacing, as knee_model_from_slices), in the frame of the skeleton bone it rides on
+/// (o.bones), at the skeleton's initial pose. A run of one slice is left out. Throws InvalidInput
+/// as radial_polygon does for a region that is not star-shaped from its centre.
+template <class S>
+std::vector<io::BoneMesh<S>> bone_meshes_from_slices(const io::SliceStack& st, const Skeleton<S>& sk,
+                                                     const SliceModelOptions<S>& o = {}, int rays = 16) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const io::Manifest& mf = st.manifest;
+  const detail::StackFrame frame{st};
+  const int nx = st.size[0], ny = st.size[1], nz = st.size[2];
+  const std::vector<Pose<S>> poses = sk.initial_poses();
+  const int every = std::max(1, int(std::lround(double(o.fat.ring_spacing) / mf.spacing[2])));
+  const std::vector<int> kept = o.slices > 0 ? evenly_spaced_slices(nz, o.slices) : every_nth_slice(nz, every);
+  std::vector<io::BoneMesh<S>> out;
+  for (const auto& [label, info] : mf.labels) {
+    if (info.kind != io::TissueKind::bone) continue;
+    const auto mapped =
+        std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == info.name; });
+    if (mapped == o.bones.end())
+      throw InvalidInput(mf.path.string() + ": bone '" + info.name + "' (label " + std::to_string(label) +
+                         ") rides on no skeleton bone: map it in SliceModelOptions::bones");
+    const index bone = sk.bone_index(mapped->second);
+    const Pose<S>& pose = poses[std::size_t(bone)];
+    std::vector<int> present;
+    for (int k = 0; k < nz; ++k) {
+      const std::uint8_t* sl = frame.slice(k);
+      if (std::find(sl, sl + frame.per_slice(), std::uint8_t(label)) != sl + frame.per_slice()) present.push_back(k);
+    }
+    int run = 0;
+    for (std::size_t a = 0; a < present.size();) {
+      std::size_t b = a;
+      while (b + 1 < present.size() && present[b + 1] == present[b] + 1) ++b;
+      if (b > a) {
+        std::vector<int> ks{present[a]};
+        for (int k : kept)
+          if (k > present[a] && k < present[b]) ks.push_back(k);
+        ks.push_back(present[b]);
+        std::vector<std::vector<vec3>> rings;
+        for (int k : ks) {
+          const RadialPolygon poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(label), rays,
+                                                    frame.where(k) + ": bone '" + info.name + "'");
+          rings.emplace_back();
+          for (const auto& v : poly.vertices)
+            rings.back().push_back(pose.R.transpose() * (frame.world<S>(v, k) - pose.origin));
+        }
+        io::BoneMesh<S> m = tube_mesh(rings);
+        m.name = info.name + (run > 0 ? "_" + std::to_string(run) : std::string());
+        m.bone = bone;
+        out.push_back(std::move(m));
+        ++run;
+      }
+      a = b + 1;
+    }
+  }
+  return out;
 }
 
 }  // namespace sinew::model

@@ -52,7 +52,8 @@ inline index layered_point(index r, index k, index l, index rays, index layers) 
 /// points [m] on the inner and outer boundary, ray k of one ring corresponding to ray k of the
 /// next; rings go downwards (ring r + 1 below ring r, towards -z) and the rays counter-clockwise
 /// seen from above. `layers` hexahedra span each ray's inner-to-outer segment. The result has
-/// R K (layers + 1) points and (R - 1) K layers elements, in ShapeMatchingSkin's corner order;
+/// R K (layers + 1) points and (R - 1) K layers elements, in ShapeMatchingSkin's corner order,
+/// and the (R - 1) K quads of the outer layer as its display surface (facing outwards);
 /// stiffness, damping and masses are left empty for the caller (lump_masses, damping_from_ratio).
 template <class S>
 SkinSpec<S> layered_lattice(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
@@ -77,6 +78,9 @@ SkinSpec<S> layered_lattice(const std::vector<std::vector<Eigen::Matrix<S, 3, 1>
       for (index l = 0; l < layers; ++l)
         s.elements.push_back({id(r, k, l), id(r, k + 1, l), id(r, k + 1, l + 1), id(r, k, l + 1), id(r + 1, k, l),
                               id(r + 1, k + 1, l), id(r + 1, k + 1, l + 1), id(r + 1, k, l + 1)});
+  for (index r = 0; r + 1 < R; ++r)
+    for (index k = 0; k < K; ++k)
+      s.surface.push_back({id(r, k, layers), id(r + 1, k, layers), id(r + 1, k + 1, layers), id(r, k + 1, layers)});
   return s;
 }
 

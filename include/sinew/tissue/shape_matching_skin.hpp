@@ -33,6 +33,9 @@ struct SkinSpec {
   /// rest pose. The inner boundary of the fat is attached this way.
   std::vector<std::pair<index, index>> attached;
   int iterations = 3;  ///< rotation-fit iterations per evaluation (warm-started)
+  /// Optional, for display only: the quads of the outer skin (point indices, counter-clockwise
+  /// seen from outside). Empty: a viewer draws every boundary face of the lattice.
+  std::vector<std::array<index, 4>> surface;
 };
 
 /// Element quality of a skin: volume ratios (current over rest) and inverted elements.
@@ -78,6 +81,12 @@ class ShapeMatchingSkin {
                  std::to_string(np);
         });
     }
+    for (std::size_t f = 0; f < spec_.surface.size(); ++f)
+      for (index p : spec_.surface[f])
+        detail::require_lazy(p >= 0 && p < np, [&] {
+          return who + "surface quad " + std::to_string(f) + " names point " + std::to_string(p) + ", but there are " +
+                 std::to_string(np);
+        });
     // rest offsets from each element's rest centroid, slot-major (slot l of element e at
     // l * ne + e); a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
