@@ -88,6 +88,24 @@ else()
   message(STATUS "sinew: clang-format not found; the format check is skipped")
 endif()
 
+# the README's C++ examples compile and run (the last writes knee.glb and knee.pvd)
+set(readme_libs "")
+set(readme_defs "")
+if(SINEW_WITH_PNG AND TARGET PNG::PNG)
+  string(APPEND readme_libs " -lpng")
+  string(APPEND readme_defs " -DSINEW_WITH_PNG")
+endif()
+if(SINEW_WITH_ZLIB AND TARGET ZLIB::ZLIB)
+  string(APPEND readme_libs " -lz")
+  string(APPEND readme_defs " -DSINEW_WITH_ZLIB")
+endif()
+add_test(NAME "docs: the C++ examples of README.md compile and run"
+  COMMAND ${CMAKE_COMMAND} -DPAGE=${PROJECT_SOURCE_DIR}/README.md -DWORK=${CMAKE_CURRENT_BINARY_DIR}/readme
+    -DCXX=${CMAKE_CXX_COMPILER}
+    "-DFLAGS=-std=c++17 -O1 -fopenmp -fno-math-errno ${readme_defs} -I${PROJECT_SOURCE_DIR}/include -I${EIGEN3_INCLUDE_DIR}"
+    "-DLIBS=${readme_libs}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_snippets.cmake)
+
 # each concept page ends with a user-written policy that compiles
 foreach(page IN ITEMS integrator tissue collision execution)
   add_test(NAME "docs: the example of docs/concepts/${page}.md compiles"

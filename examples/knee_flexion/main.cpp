@@ -33,7 +33,7 @@ struct Args {
   std::string integrator = "semi-implicit";
   std::string collision = "projection";
   int threads = 1;
-  double fps = 30;       // animation frames per simulated second
+  double fps = 25;       // animation frames per simulated second
   int max_frames = 300;  // at most this many frames (the interval widens for long runs)
   sinew::model::SliceModelOptions<S> model;
 };
@@ -71,7 +71,7 @@ void usage() {
       "  --out DIR          output folder (default out/knee): knee_flexion.csv, the animation\n"
       "                     knee_flexion.glb (glTF 2.0) and knee_flexion.pvd with the folder\n"
       "                     knee_flexion_vtk (ParaView)\n"
-      "  --fps F            animation frames per simulated second (default 30)\n"
+      "  --fps F            animation frames per simulated second (default 25)\n"
       "  --max-frames N     at most N frames; longer runs get a wider interval (default 300)\n"
       "  --report S         interval of the printed table in seconds (default 0.1)\n"
       "  --help             this text");

@@ -6,6 +6,7 @@
 // and renamed when complete.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>

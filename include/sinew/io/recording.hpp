@@ -117,7 +117,7 @@ std::vector<std::int32_t> boundary_triangles(const SkinSpec<S>& spec) {
 }
 
 /// Norm of the Green-Lagrange strain E = (F^T F - I) / 2 of the affine map F that fits the
-/// element's corners best (least squares about the centroids; Mueller et al. 2005, Eq. 7).
+/// element's corners best (least squares about the centroids; Mueller et al. 2005, Sec. 4.1).
 template <class S>
 S element_strain(const std::array<Eigen::Matrix<S, 3, 1>, 8>& rest, const std::array<Eigen::Matrix<S, 3, 1>, 8>& now) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
