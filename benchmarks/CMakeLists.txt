@@ -16,3 +16,18 @@ endforeach()
 add_executable(stress scene/stress.cpp)
 target_link_libraries(stress PRIVATE sinew::sinew sinew_warnings)
 target_compile_options(stress PRIVATE -O3 -march=native $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
+# a peer side by side: Bullet's soft body on sinew's lattice, only where Debian's libbullet-dev
+# is installed (benchmarks/run.sh installs it)
+find_package(Bullet CONFIG QUIET)
+if(BULLET_FOUND)
+  add_executable(bench_bullet peer/bench_bullet.cpp)
+  target_include_directories(bench_bullet SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
+  target_link_directories(bench_bullet PRIVATE ${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS})
+  target_compile_definitions(bench_bullet PRIVATE ${BULLET_DEFINITIONS})
+  target_link_libraries(bench_bullet PRIVATE sinew::sinew sinew_warnings benchmark::benchmark
+    BulletSoftBody BulletDynamics BulletCollision LinearMath)
+  target_compile_options(bench_bullet PRIVATE -O3 -march=${SINEW_BENCH_ARCH} $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+else()
+  message(STATUS "sinew: Bullet not found; bench_bullet is not built (apt install libbullet-dev)")
+endif()

@@ -38,6 +38,7 @@ titles = {"spring": "undamped spring (exact)", "damped_spring": "damped spring, 
 kinds = 2 if counts else 1  # wall time; instructions
 cols = 4
 style = {"semi-implicit": "o-", "explicit-euler": "s--", "verlet": "^-", "rk4": "D-"}
+colour = {"semi-implicit": "tab:green", "explicit-euler": "tab:blue", "verlet": "tab:red", "rk4": "tab:orange"}
 panels = [(p, 2, "error [m]" if p in ("chain", "knee") else "error [m or rad]") for p in problems]
 panels += [("knee", 3, "knee angle error [rad]"), ("knee", 4, "muscle volume ratio error")]
 per_kind = -(-len(panels) // cols)
@@ -55,7 +56,7 @@ for n, (p, e, label) in enumerate(panels):
             ys = [q[e] for q in pts]
             keep = [(x, y) for x, y in zip(xs, ys) if x and y > 0]
             if keep:
-                ax.loglog(*zip(*keep), style.get(integ, "o-"), label=integ, markersize=4)
+                ax.loglog(*zip(*keep), style.get(integ, "o-"), color=colour.get(integ), label=integ, markersize=4)
         ax.set_xlabel("wall time per simulated second [s]" if row == 0 else "instructions per simulated second")
         ax.set_ylabel(label)
         t = titles[p] if e == 2 else f"knee scene, {label.split(' [')[0]}"

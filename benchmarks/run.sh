@@ -3,13 +3,13 @@
 # docs/data/<binary>.json. Usage: benchmarks/run.sh [binary ...]   (default: all of them)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-all=(bench_exec bench_spring bench_update bench_tissue bench_collide bench_scene)
+all=(bench_exec bench_spring bench_update bench_tissue bench_collide bench_scene bench_precision bench_bullet)
 selected=("$@")
 [[ ${#selected[@]} -gt 0 ]] || selected=("${all[@]}")
 for b in "${selected[@]}"; do
   [[ " ${all[*]} " == *" $b "* ]] || { echo "run.sh: no benchmark binary '$b' (one of: ${all[*]})" >&2; exit 2; }
 done
-bash scripts/setup.sh
+bash scripts/setup.sh --bench
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_EXAMPLES=OFF \
   -DSINEW_CHECK_HEADERS=OFF -DSINEW_BUILD_BENCHMARKS=ON
 cmake --build build-bench -j "$(nproc)"

@@ -1,0 +1,217 @@
+// sinew's ShapeMatchingSkin against Bullet's soft body (BulletSoftBody 3.24, Debian's
+// libbullet-dev) on the same lattice (docs/benchmarks.md, "A peer: Bullet"): an n x n x n box of
+// points 1 cm apart, its bottom layer fixed, sagging under gravity. sinew: one ShapeMatchingSkin
+// element per cell (k_e = 1000 N/m, damping ratio 0.1), semi-implicit Euler, no collision.
+// Bullet: the same nodes and masses, a link along every lattice edge (kLST = 1, one position
+// iteration), pose matching on (kMT = 0.2; Bullet's pose matching is one global shape match of
+// the whole body, not one per element), its collisions off. ns per node per step, and each
+// one's largest stable dt found by bisection.
+//   bench_bullet [--stability]    (--stability: the bisected dt only)
+#include <benchmark/benchmark.h>
+
+#include <BulletSoftBody/btSoftBody.h>
+#include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
+#include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <sinew/sinew.hpp>
+
+namespace {
+
+constexpr double h = 0.01, k_e = 1000, point_mass = 1e-3;
+
+/// The lattice: box_lattice with its bottom layer (z = 0) attached to the ground.
+template <class S>
+sinew::SkinSpec<S> lattice(int n) {
+  sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(n, n, n, S(h), S(k_e), S(0), S(point_mass));
+  sinew::model::damping_from_ratio(s, S(0.1));
+  for (sinew::index i = 0; i < sinew::index(s.points.size()); ++i)
+    if (s.points[std::size_t(i)].z() == 0) s.attached.push_back({0, i});
+  s.iterations = 1;
+  return s;
+}
+
+template <class S>
+using SkinScene =
+    sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>>;
+
+template <class S>
+std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt) {
+  sinew::SceneOptions<S> o;
+  o.dt = S(dt);
+  o.check_interval = 0;
+  sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
+  return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n)));
+}
+
+/// Bullet's world with one soft body on the same lattice.
+struct BulletBody {
+  btSoftBodyRigidBodyCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btSoftRigidDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
+  btSoftBody* body = nullptr;
+
+  explicit BulletBody(int n) {
+    const sinew::SkinSpec<double> s = lattice<double>(n);
+    world.getWorldInfo().m_gravity = btVector3(0, 0, btScalar(-9.81));
+    world.setGravity(btVector3(0, 0, btScalar(-9.81)));
+    world.getWorldInfo().m_sparsesdf.Initialize();
+    std::vector<btVector3> x;
+    std::vector<btScalar> m;
+    for (std::size_t i = 0; i < s.points.size(); ++i) {
+      x.emplace_back(btScalar(s.points[i].x()), btScalar(s.points[i].y()), btScalar(s.points[i].z()));
+      m.push_back(btScalar(point_mass));
+    }
+    body = new btSoftBody(&world.getWorldInfo(), int(x.size()), x.data(), m.data());
+    std::set<std::pair<sinew::index, sinew::index>> edges;
+    static constexpr int pairs[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                         {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    for (const auto& e : s.elements)
+      for (const auto& p : pairs) {
+        const sinew::index a = e[std::size_t(p[0])], b = e[std::size_t(p[1])];
+        if (edges.insert({std::min(a, b), std::max(a, b)}).second) body->appendLink(int(a), int(b));
+      }
+    for (const auto& [bone, i] : s.attached) body->setMass(int(i), 0);
+    body->m_cfg.piterations = 1;
+    body->m_cfg.kDP = btScalar(0.01);
+    body->m_cfg.kMT = btScalar(0.2);
+    body->m_cfg.collisions = 0;
+    body->setPose(false, true);
+    world.addSoftBody(body);
+  }
+  ~BulletBody() {
+    world.removeSoftBody(body);
+    delete body;
+  }
+  void step(double dt) { world.stepSimulation(btScalar(dt), 0, btScalar(dt)); }
+  /// Largest distance of a node from its rest position [m], or infinity if not finite.
+  double worst(const sinew::SkinSpec<double>& rest) const {
+    double w = 0;
+    for (int i = 0; i < body->m_nodes.size(); ++i) {
+      const btVector3& p = body->m_nodes[i].m_x;
+      const double d = std::sqrt(std::pow(p.x() - rest.points[std::size_t(i)].x(), 2) +
+                                 std::pow(p.y() - rest.points[std::size_t(i)].y(), 2) +
+                                 std::pow(p.z() - rest.points[std::size_t(i)].z(), 2));
+      if (!std::isfinite(d)) return INFINITY;
+      w = std::max(w, d);
+    }
+    return w;
+  }
+};
+
+/// The dt the comparison runs at: sinew's suggest_dt for the lattice (the same for every n).
+double common_dt() {
+  static const double dt = [] {
+    auto scene = sinew_scene<double>(4, 1e-4);
+    return double(sinew::suggest_dt(*scene));
+  }();
+  return dt;
+}
+
+template <class S>
+void BM_SinewSkin(benchmark::State& state) {
+  const int n = int(state.range(0));
+  auto scene = sinew_scene<S>(n, common_dt());
+  for (auto _ : state) scene->step();
+  const double nodes = double(n) * n * n;
+  state.counters["nodes"] = nodes;
+  state.counters["ns_per_node"] =
+      benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["dt"] = common_dt();
+}
+BENCHMARK_TEMPLATE(BM_SinewSkin, float)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_SinewSkin, double)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+
+void BM_BulletSoftBody(benchmark::State& state) {
+  const int n = int(state.range(0));
+  BulletBody b(n);
+  for (auto _ : state) b.step(common_dt());
+  const double nodes = double(n) * n * n;
+  state.counters["nodes"] = nodes;
+  state.counters["ns_per_node"] =
+      benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["dt"] = common_dt();
+}
+BENCHMARK(BM_BulletSoftBody)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+
+/// The largest dt (bisection, 2 % wide) at which `runs(dt)` holds.
+template <class F>
+double bisect(F runs, double lo, double hi) {
+  if (!runs(lo)) return 0;
+  while (runs(hi) && hi < 1) lo = hi, hi *= 2;
+  if (hi >= 1) return hi;
+  while (hi - lo > 0.02 * lo) {
+    const double mid = std::sqrt(lo * hi);
+    (runs(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+void stability() {
+  const int n = 10;
+  const sinew::SkinSpec<double> rest = lattice<double>(n);
+  // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place (the box is
+  // 9 cm tall; its sag under gravity is a few millimetres)
+  auto sinew_runs = [&](double dt) {
+    auto scene = sinew_scene<double>(n, dt);
+    const auto steps = long(std::ceil(2 / dt));
+    for (long s = 0; s < steps; ++s) scene->step();
+    const auto x = scene->template positions<0>();
+    for (sinew::index i = 0; i < x.size; ++i) {
+      const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
+      if (!std::isfinite(d) || d > 0.1) return false;
+    }
+    return true;
+  };
+  auto bullet_runs = [&](double dt) {
+    BulletBody b(n);
+    const auto steps = long(std::ceil(2 / dt));
+    for (long s = 0; s < steps; ++s) b.step(dt);
+    return b.worst(rest) < 0.1;
+  };
+  const double s = bisect(sinew_runs, 1e-5, 1e-3), b = bisect(bullet_runs, 1e-5, 1e-3);
+  std::printf(
+      "stable dt, 10 x 10 x 10 lattice, 2 s under gravity: sinew (ShapeMatchingSkin, semi-implicit) %.3e s "
+      "(suggest_dt %.3e s); Bullet soft body %s%.3e s\n",
+      s, common_dt(), b >= 1 ? "at least " : "", b);
+  // how far the top sags after 2 s: at the common dt, and Bullet at its own largest step
+  auto sinew_sag = [&](double dt) {
+    auto scene = sinew_scene<double>(n, dt);
+    for (long k = 0; k < long(std::ceil(2 / dt)); ++k) scene->step();
+    const auto x = scene->template positions<0>();
+    double w = 0;
+    for (sinew::index i = 0; i < x.size; ++i) w = std::max(w, (x.get(i) - rest.points[std::size_t(i)]).norm());
+    return w;
+  };
+  auto bullet_sag = [&](double dt) {
+    BulletBody body(n);
+    for (long k = 0; k < long(std::ceil(2 / dt)); ++k) body.step(dt);
+    return body.worst(rest);
+  };
+  std::printf(
+      "largest displacement after 2 s: sinew %.2f mm at dt %.3e s; Bullet %.2f mm at dt %.3e s, %.2f mm at "
+      "dt %.3e s\n",
+      1e3 * sinew_sag(common_dt()), common_dt(), 1e3 * bullet_sag(common_dt()), common_dt(), 1e3 * bullet_sag(b), b);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--stability") {
+    stability();
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+}
