@@ -29,4 +29,29 @@ std::vector<S> random_vector(std::size_t n, S lo, S hi, unsigned seed) {
   return v;
 }
 
+/// A STREAM-like triad a[i] = b[i] + s c[i] over state.range(0) doubles on state.range(1)
+/// OpenMP threads (McCalpin, STREAM, 1995): the memory bandwidth the kernels of the same binary
+/// are measured against ("GBps" counts 3 x 8 bytes per element, no write-allocate, as the
+/// kernels' own counters do).
+inline void BM_StreamTriad(benchmark::State& state) {
+  const auto n = static_cast<long>(state.range(0));
+  const int threads = int(state.range(1));
+  std::vector<double> a(std::size_t(n), 0.0), b(std::size_t(n), 1.0), c(std::size_t(n), 2.0);
+  const double s = 3;
+  double* pa = a.data();
+  const double *pb = b.data(), *pc = c.data();
+  for (auto _ : state) {
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (long i = 0; i < n; ++i) pa[i] = pb[i] + s * pc[i];
+    benchmark::ClobberMemory();
+  }
+  bandwidth(state, 24.0 * double(n));
+  per_element(state, double(n));
+}
+
 }  // namespace sinew::bench
+
+/// Registers the triad in a benchmark binary: 2^22 doubles per array (96 MB in all, well past the
+/// caches), on 1 and 2 threads.
+#define SINEW_BENCH_STREAM_PROBE() \
+  BENCHMARK(sinew::bench::BM_StreamTriad)->Args({1 << 22, 1})->Args({1 << 22, 2})->UseRealTime()

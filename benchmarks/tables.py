@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
 """Prints the medians of Google Benchmark JSON files as Markdown tables (for docs/benchmarks.md).
+Where a binary ran the STREAM-like triad (BM_StreamTriad), a column "of triad" gives each
+kernel's GBps as a fraction of the triad on the same thread count (the last argument of a
+benchmark with two or more, else 1 thread).
 
 Usage: benchmarks/tables.py docs/data/bench_spring.json [...]
 """
@@ -15,14 +18,30 @@ def main(paths):
         print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, {ctx.get('date')})\n")
         rows = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
         counters = sorted({k for b in rows for k in b if k in ("ns_per_elem", "GBps", "x_realtime")})
-        print("| benchmark | median time [ns] | " + " | ".join(counters) + " |")
-        print("| --- | ---: | " + " | ".join("---:" for _ in counters) + " |")
+
+        def args(b):
+            return b["run_name"].replace("/real_time", "").split("/")[1:]
+
+        def threads(b):
+            a = args(b)
+            return a[-1] if len(a) >= 2 else "1"
+
+        triad = {threads(b): b["GBps"] for b in rows if b["run_name"].startswith("sinew::bench::BM_StreamTriad")}
+        if triad:
+            print("STREAM-like triad in this binary: " +
+                  ", ".join(f"{v:.1f} GB/s on {t} thread{'s' if t != '1' else ''}" for t, v in sorted(triad.items())) + "\n")
+        extra = ["of triad"] if triad and "GBps" in counters else []
+        print("| benchmark | median time [ns] | " + " | ".join(counters + extra) + " |")
+        print("| --- | ---: | " + " | ".join("---:" for _ in counters + extra) + " |")
         for b in rows:
             name = b["run_name"].replace("/real_time", "")
             vals = []
             for c in counters:
                 v = b.get(c)
                 vals.append("" if v is None else f"{v:.3g}")
+            if extra:
+                t = triad.get(threads(b))
+                vals.append(f"{b['GBps'] / t:.2f}" if t and b.get("GBps") else "")
             print(f"| {name} | {b['real_time']:.0f} | " + " | ".join(vals) + " |")
 
 

@@ -60,4 +60,5 @@ BENCHMARK_TEMPLATE(BM_Update, double, 1)->Name("SemiImplicitEuler/double")->Appl
 BENCHMARK_TEMPLATE(BM_Update, double, 2)->Name("VelocityVerlet/double")->Apply(sizes_threads)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_Update, double, 3)->Name("RK4stage/double")->Apply(sizes_threads)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_Update, float, 1)->Name("SemiImplicitEuler/float")->Apply(sizes_threads)->UseRealTime();
+SINEW_BENCH_STREAM_PROBE();
 BENCHMARK_MAIN();

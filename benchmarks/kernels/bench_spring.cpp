@@ -111,4 +111,5 @@ BENCHMARK_TEMPLATE(BM_SpringChainBlocked, float)->Apply(sizes_threads)->UseRealT
 BENCHMARK_TEMPLATE(BM_SpringChainBlocked, double)->Apply(sizes_threads)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SpringReference, float)->Apply(sizes)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SpringReference, double)->Apply(sizes)->UseRealTime();
+SINEW_BENCH_STREAM_PROBE();
 BENCHMARK_MAIN();

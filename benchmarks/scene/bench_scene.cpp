@@ -36,6 +36,24 @@ void BM_MuscleScene(benchmark::State& state) {
   sinew::bench::per_element(state, double(scene.tissue<0>().point_count()));
 }
 
+/// The same scene with the OpenMP policy on state.range(1) threads: scaling from 1k to 1M points.
+/// Bytes per point per step: the spring pass reads x, v (48) and writes a (24), the update reads
+/// a, v, x and writes v, x (72): 144 bytes.
+void BM_MuscleSceneOpenMP(benchmark::State& state) {
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-4;
+  o.check_interval = 0;
+  sinew::OpenMP exec;
+  exec.threads = int(state.range(1));
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>(chains(int(state.range(0)))), sinew::SemiImplicitEuler{},
+      sinew::NoCollision{}, exec);
+  for (auto _ : state) scene.step();
+  const double points = double(scene.tissue<0>().point_count());
+  sinew::bench::per_element(state, points);
+  sinew::bench::bandwidth(state, 144.0 * points);
+}
+
 /// The same work written by hand over the same arrays: gather, constrain, update.
 void BM_HandLoop(benchmark::State& state) {
   sinew::SpringMuscle<S> m(chains(int(state.range(0))));
@@ -82,6 +100,9 @@ void BM_KneeScene(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_MuscleScene)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
+// 17 points a chain: 59 chains ~ 1k points, 61681 ~ 1M
+BENCHMARK(BM_MuscleSceneOpenMP)->ArgsProduct({{59, 941, 15060, 61681}, {1, 2}})->UseRealTime();
+SINEW_BENCH_STREAM_PROBE();
 BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::RK4)->UseRealTime();

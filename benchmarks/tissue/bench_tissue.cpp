@@ -71,4 +71,5 @@ void BM_SurfaceUpdate(benchmark::State& state) {
 BENCHMARK_TEMPLATE(BM_ShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_ShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();
+SINEW_BENCH_STREAM_PROBE();
 BENCHMARK_MAIN();

@@ -9,7 +9,7 @@
 import { createServer } from 'node:http';
 import { existsSync } from 'node:fs';
 import { readFile, mkdir, writeFile } from 'node:fs/promises';
-import { extname, join, normalize, resolve, dirname } from 'node:path';
+import { basename, extname, join, normalize, resolve, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { inflateSync } from 'node:zlib';
 
@@ -28,12 +28,13 @@ const glb = resolve(args.glb ?? join(repo, 'out/knee/knee_flexion.glb'));
 if (!existsSync(glb)) throw new Error(`${glb}: no such file (run examples/knee_flexion first)`);
 const { chromium: launcher } = await import('playwright-core');
 
-// --- a static server over the repository, and the .glb under test as /run.glb ---
+// --- a static server over the repository, and the .glb under test as /glb/<its name> ---
+const glbUrl = `/glb/${encodeURIComponent(basename(glb))}`;
 const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript',
                 '.glb': 'model/gltf-binary', '.json': 'application/json', '.css': 'text/css' };
 const server = createServer(async (req, res) => {
   const url = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-  const path = url === '/run.glb' ? glb : normalize(join(repo, url));
+  const path = url === decodeURIComponent(glbUrl) ? glb : normalize(join(repo, url));
   const file = path.endsWith('/') ? join(path, 'index.html') : path;
   if (file !== glb && !file.startsWith(repo)) { res.writeHead(403).end(); return; }
   try {
@@ -108,7 +109,7 @@ try {
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  const url = `http://127.0.0.1:${port}/examples/viewer/index.html?file=/run.glb`;
+  const url = `http://127.0.0.1:${port}/examples/viewer/index.html?file=${glbUrl}`;
   await page.goto(url);
   await page.waitForFunction(() => document.body.dataset.ready, null, { timeout: 60000 });
   const state = await page.evaluate(() => ({ ...window.viewer }));

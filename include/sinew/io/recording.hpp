@@ -187,7 +187,7 @@ class Recorder {
   template <class Scene>
   void capture(const Scene& scene) {
     const std::vector<Pose<S>>& poses = scene.current_poses();
-    if (rec_.frames.empty()) topology(scene);
+    if (rec_.meshes.empty() && rec_.bone_names.empty()) topology(scene);
     Frame f;
     f.time = double(scene.time());
     for (const Pose<S>& p : poses) {
