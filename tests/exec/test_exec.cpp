@@ -1,12 +1,18 @@
 // Execution policies: every index runs once, and reductions are bitwise the same on any
 // policy and thread count.
+#include <algorithm>
 #include <cmath>
 #include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 #include <catch2/catch.hpp>
 #include <sinew/exec/concept.hpp>
 #include <sinew/exec/openmp.hpp>
 #include <sinew/exec/serial.hpp>
+#include <sinew/kernels/spring.hpp>
 
 TEMPLATE_TEST_CASE("for_each: every index is visited exactly once", "[exec]", sinew::Serial, sinew::OpenMP) {
   for (sinew::index n : {0, 1, 17, 100000}) {
@@ -38,4 +44,40 @@ TEST_CASE("execution concept: the built-in policies model it, a plain int does n
   STATIC_REQUIRE(sinew::is_execution_policy_v<sinew::Serial>);
   STATIC_REQUIRE(sinew::is_execution_policy_v<sinew::OpenMP>);
   STATIC_REQUIRE_FALSE(sinew::is_execution_policy_v<int>);
+}
+
+namespace {
+/// A kernel whose index is a block of 256 elements, recording the thread of each block.
+struct BlockKernel {
+  static constexpr int block_size = 256;
+  int* thread;
+  void operator()(sinew::index b) const {
+#if defined(_OPENMP)
+    thread[b] = omp_get_thread_num();
+#else
+    thread[b] = 0;
+#endif
+  }
+};
+}  // namespace
+
+TEST_CASE("OpenMP: a blocked kernel's pass counts its elements against serial_below", "[exec]") {
+  STATIC_REQUIRE(sinew::detail::elements_per_index<BlockKernel>::value == 256);
+  STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::SpringChainAccelBlocked<double>>::value == 256);
+  auto plain = [](sinew::index) {};
+  STATIC_REQUIRE(sinew::detail::elements_per_index<decltype(plain)>::value == 1);
+  // 100 blocks are 25 600 elements, past the default threshold of 16 384: they run in parallel;
+  // 50 blocks (12 800 elements) run on the calling thread
+  for (const sinew::index blocks : {100, 50}) {
+    std::vector<int> thread(std::size_t(blocks), -1);
+    sinew::OpenMP two;
+    two.threads = 2;
+    sinew::for_each(two, blocks, BlockKernel{thread.data()});
+    const bool parallel = std::count(thread.begin(), thread.end(), 0) < blocks;
+#if defined(_OPENMP)
+    CHECK(parallel == (blocks * 256 >= two.serial_below));
+#else
+    CHECK_FALSE(parallel);
+#endif
+  }
 }

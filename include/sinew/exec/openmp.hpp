@@ -1,6 +1,7 @@
 // The OpenMP execution policy: one parallel loop per pass, serial below a size threshold.
 #pragma once
 
+#include <type_traits>
 #include <vector>
 
 #include "sinew/core/config.hpp"
@@ -14,8 +15,9 @@ namespace sinew {
 
 /// Runs kernels in an OpenMP `parallel for` with static scheduling. Passes shorter than
 /// `serial_below` elements run serially: a parallel region costs about 3 us here, more than
-/// such a pass (see docs/benchmarks.md for the measured crossover). Without OpenMP at compile
-/// time it runs serially.
+/// such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose index is a
+/// block of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass
+/// counts n x block_size elements. Without OpenMP at compile time it runs serially.
 struct OpenMP {
   /// Passes with fewer elements than this run on the calling thread.
   index serial_below = 16384;
@@ -24,6 +26,12 @@ struct OpenMP {
 };
 
 namespace detail {
+/// Elements per index of a kernel: its static `block_size` if it has one, else 1.
+template <class K, class = void>
+struct elements_per_index : std::integral_constant<index, 1> {};
+template <class K>
+struct elements_per_index<K, std::void_t<decltype(K::block_size)>> : std::integral_constant<index, K::block_size> {};
+
 inline int thread_count(const OpenMP& p) {
 #if defined(_OPENMP)
   return p.threads > 0 ? p.threads : omp_get_max_threads();
@@ -39,7 +47,7 @@ template <class Kernel>
 inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
   // a local copy keeps the kernel's pointers in registers; iterations are independent
   const Kernel k = kernel;
-  if (n < p.serial_below) {
+  if (n * detail::elements_per_index<Kernel>::value < p.serial_below) {
     SINEW_SIMD_LOOP
     for (index i = 0; i < n; ++i) k(i);
     return;
