@@ -14,7 +14,7 @@ endforeach()
 
 # the stability stress (not a Google Benchmark: it prints its tables; docs/benchmarks.md)
 add_executable(stress scene/stress.cpp)
-target_link_libraries(stress PRIVATE sinew::sinew sinew_warnings)
+target_link_libraries(stress PRIVATE sinew::sinew sinew_warnings benchmark::benchmark)
 target_compile_options(stress PRIVATE -O3 -march=native $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
 # a peer side by side: Bullet's soft body on sinew's lattice, only where Debian's libbullet-dev

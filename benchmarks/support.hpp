@@ -3,8 +3,12 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
+
+#include "sinew/integrate/concept.hpp"
 
 namespace sinew::bench {
 
@@ -18,6 +22,38 @@ inline void per_element(benchmark::State& state, double elements) {
 /// Reports "GBps": bytes moved per second, given the bytes one iteration reads and writes.
 inline void bandwidth(benchmark::State& state, double bytes) {
   state.counters["GBps"] = benchmark::Counter(bytes / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+/// The scratch arrays integrator I asks for (Integrator::scratch_arrays of them), for a system of
+/// n values.
+template <class I, class S = double>
+struct Scratch {
+  index n;
+  std::vector<S> values;
+  std::vector<S*> ptr;
+  explicit Scratch(index n_ = 1) : n(n_), values(std::size_t(I::scratch_arrays + 1) * std::size_t(n_)) {
+    for (int a = 0; a <= I::scratch_arrays; ++a) ptr.push_back(values.data() + std::size_t(a) * std::size_t(n));
+  }
+  Workspace<S> view() { return {ptr.data(), I::scratch_arrays, n}; }
+};
+
+/// The largest x for which run(x) holds, by bisection between lo (true) and hi (false) at
+/// geometric midpoints to a relative width `tol`: hi doubles while run(hi) holds, and a hi at or
+/// past `cap` that holds is returned as it is. 0 if run(lo) fails.
+template <class F>
+double largest_true(const F& run, double lo, double hi, double tol,
+                    double cap = std::numeric_limits<double>::infinity()) {
+  if (!run(lo)) return 0;
+  while (run(hi)) {
+    lo = hi;
+    if (hi >= cap) return hi;
+    hi *= 2;
+  }
+  while (hi - lo > tol * lo) {
+    const double mid = std::sqrt(lo * hi);
+    (run(mid) ? lo : hi) = mid;
+  }
+  return lo;
 }
 
 template <class S>

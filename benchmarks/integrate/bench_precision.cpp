@@ -22,6 +22,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../support.hpp"
+
 namespace {
 
 using S = double;
@@ -76,24 +78,14 @@ class Pendulum {
   S w_, theta0_, q_[1], v_[1];
 };
 
-template <class I>
-struct Scratch {
-  std::vector<S> values;
-  std::vector<S*> ptr;
-  explicit Scratch(sinew::index n) : values(std::size_t(I::scratch_arrays + 1) * std::size_t(n)) {
-    for (int a = 0; a <= I::scratch_arrays; ++a) ptr.push_back(values.data() + std::size_t(a) * std::size_t(n));
-  }
-  sinew::Workspace<S> view(sinew::index n) { return {ptr.data(), I::scratch_arrays, n}; }
-};
-
 /// Steps a one-dof system to T with dt; returns the largest |q - q_exact| at t = 1, 2, ... T s.
 template <class I, class System>
 S integrate(System& sys, S T, S dt) {
-  Scratch<I> ws(1);
+  sinew::bench::Scratch<I> ws(1);
   const auto n = static_cast<long>(std::llround(T / dt)), every = static_cast<long>(std::llround(1 / dt));
   S worst = 0;
   for (long s = 0; s < n; ++s) {
-    I{}.step(sys, sinew::Serial{}, S(s) * dt, dt, ws.view(1));
+    I{}.step(sys, sinew::Serial{}, S(s) * dt, dt, ws.view());
     if ((s + 1) % every == 0) worst = std::max(worst, std::abs(sys.state().q[0] - sys.exact_q(double(s + 1) * dt)));
   }
   return worst;

@@ -24,6 +24,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../support.hpp"
+
 namespace {
 
 constexpr double h = 0.01, k_e = 1000, point_mass = 1e-3;
@@ -144,19 +146,6 @@ void BM_BulletSoftBody(benchmark::State& state) {
 }
 BENCHMARK(BM_BulletSoftBody)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 
-/// The largest dt (bisection, 2 % wide) at which `runs(dt)` holds.
-template <class F>
-double bisect(F runs, double lo, double hi) {
-  if (!runs(lo)) return 0;
-  while (runs(hi) && hi < 1) lo = hi, hi *= 2;
-  if (hi >= 1) return hi;
-  while (hi - lo > 0.02 * lo) {
-    const double mid = std::sqrt(lo * hi);
-    (runs(mid) ? lo : hi) = mid;
-  }
-  return lo;
-}
-
 void stability() {
   const int n = 10;
   const sinew::SkinSpec<double> rest = lattice<double>(n);
@@ -179,7 +168,9 @@ void stability() {
     for (long s = 0; s < steps; ++s) b.step(dt);
     return b.worst(rest) < 0.1;
   };
-  const double s = bisect(sinew_runs, 1e-5, 1e-3), b = bisect(bullet_runs, 1e-5, 1e-3);
+  // the largest dt (bisection, 2 % wide) at which each runs; steps of 1 s and more are not split
+  const double s = sinew::bench::largest_true(sinew_runs, 1e-5, 1e-3, 0.02, 1),
+               b = sinew::bench::largest_true(bullet_runs, 1e-5, 1e-3, 0.02, 1);
   std::printf(
       "stable dt, 10 x 10 x 10 lattice, 2 s under gravity: sinew (ShapeMatchingSkin, semi-implicit) %.3e s "
       "(suggest_dt %.3e s); Bullet soft body %s%.3e s\n",

@@ -20,6 +20,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../support.hpp"
+
 namespace {
 
 using S = double;
@@ -27,22 +29,14 @@ using Clock = std::chrono::steady_clock;
 
 // ---------------------------------------------------------------- 1. the spring-mass
 
+using sinew::bench::largest_true;
+using sinew::bench::Scratch;
+
 /// Whether `steps` steps of dt keep a spring-mass (omega, zeta) bounded: the largest energy of
 /// the last quarter of the run is at most 1.5 times the largest of the first quarter. (A
 /// symplectic step's energy oscillates, by a factor that grows towards the limit, so a bound on
 /// the energy itself would stop short of it.) Above the limit the step's amplification exceeds
 /// 1 and the energy grows geometrically, so the verdict flips sharply at the limit.
-/// The scratch arrays of integrator I for a one-dof system.
-template <class I>
-struct Scratch {
-  std::vector<S> values = std::vector<S>(static_cast<std::size_t>(I::scratch_arrays) + 1);
-  std::vector<S*> ptr;
-  Scratch() {
-    for (auto& v : values) ptr.push_back(&v);
-  }
-  sinew::Workspace<S> view() { return {ptr.data(), I::scratch_arrays, 1}; }
-};
-
 template <class I>
 bool bounded(S omega, S zeta, S dt, int steps) {
   sinew::Oscillator<S> osc(omega, zeta, 1.0, 0.0);
@@ -58,18 +52,6 @@ bool bounded(S omega, S zeta, S dt, int steps) {
   return last <= S(1.5) * first;
 }
 
-/// The largest dt for which run(dt) is true, by bisection between lo (true) and hi (false), to
-/// a relative width `tol`; 0 if run(lo) is false.
-S bisect(const std::function<bool(S)>& run, S lo, S hi, S tol) {
-  if (!run(lo)) return 0;
-  while (run(hi)) lo = hi, hi *= 2;
-  while (hi - lo > tol * lo) {
-    const S mid = std::sqrt(lo * hi);
-    (run(mid) ? lo : hi) = mid;
-  }
-  return lo;
-}
-
 template <class I>
 void spring_row(const char* name, S k, S m, S zeta) {
   const S omega = std::sqrt(k / m);
@@ -79,7 +61,7 @@ void spring_row(const char* name, S k, S m, S zeta) {
                 omega);
     return;
   }
-  const S found = bisect([&](S dt) { return bounded<I>(omega, zeta, dt, 20000); }, 1e-3 / omega, 8 / omega, 1e-4);
+  const S found = largest_true([&](S dt) { return bounded<I>(omega, zeta, dt, 20000); }, 1e-3 / omega, 8 / omega, 1e-4);
   if (found == 0)
     std::printf("| %-15s | %8.0f | %5.2f | %4.2f | %9.1f | unstable at the smallest dt tried | %.5f | |\n", name, k, m,
                 zeta, omega, omega * theory);
@@ -200,7 +182,7 @@ void knee_dt() {
   sinew::SceneOptions<S> so;
   so.dt = 6e-4;
   Knee scene(model.skeleton, so, model.muscles, model.fat);
-  const S suggested = sinew::suggest_dt(scene), found = bisect(runs, 2e-4, 1e-3, 0.01);
+  const S suggested = sinew::suggest_dt(scene), found = largest_true(runs, 2e-4, 1e-3, 0.01);
   std::printf(
       "semi-implicit Euler, projection rule: suggest_dt %.3e s; largest stable dt found %.3e s "
       "(suggested / found = %.2f)\n",
