@@ -44,8 +44,42 @@ endfunction()
 sinew_optional_dependency(ZLIB ZLIB::ZLIB SINEW_WITH_ZLIB "Read gzip-encoded NRRD volumes (links zlib where found)")
 sinew_optional_dependency(PNG PNG::PNG SINEW_WITH_PNG "Read PNG slices (links libpng where found)")
 
+# the Cuda execution policy (sinew/exec/cuda.hpp) is for nvcc: sinew::cuda adds the CUDA runtime
+# and nvcc's flags to sinew::sinew, where a CUDA compiler is found; nothing else needs it
+include(CheckLanguage)
+option(SINEW_WITH_CUDA "Offer sinew::cuda, and build the CUDA tests and benchmark, where nvcc is found" ON)
+set(SINEW_CUDA OFF)
+if(SINEW_WITH_CUDA)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    # sm_90 (H100, H200) with its PTX, which newer cards compile at load time
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90)
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(SINEW_CUDA ON)
+    add_library(sinew_cuda INTERFACE)
+    add_library(sinew::cuda ALIAS sinew_cuda)
+    set_target_properties(sinew_cuda PROPERTIES EXPORT_NAME cuda)
+    target_link_libraries(sinew_cuda INTERFACE sinew CUDA::cudart)
+    target_compile_features(sinew_cuda INTERFACE cuda_std_17)
+    # Eigen's constexpr functions in device code; 20012: Eigen's defaulted __host__ __device__ members
+    target_compile_options(sinew_cuda INTERFACE
+      $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -diag-suppress=20012>)
+    message(STATUS "sinew: CUDA compiler ${CMAKE_CUDA_COMPILER} (architectures ${CMAKE_CUDA_ARCHITECTURES}); sinew::cuda offered")
+  else()
+    message(STATUS "sinew: no CUDA compiler found; sinew::cuda and the CUDA tests are left out")
+  endif()
+endif()
+
 # --- install and export, for find_package(sinew CONFIG) ---
 install(TARGETS sinew EXPORT sinewTargets)
+if(SINEW_CUDA)
+  # a separate export: sinewConfig.cmake loads it only where the CUDA toolkit is found
+  install(TARGETS sinew_cuda EXPORT sinewCudaTargets)
+  install(EXPORT sinewCudaTargets NAMESPACE sinew:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sinew)
+endif()
 install(DIRECTORY include/sinew DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT sinewTargets NAMESPACE sinew:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sinew)
 configure_package_config_file(cmake/sinewConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/sinewConfig.cmake
@@ -72,7 +106,7 @@ if(top)
   endif()
   set(CMAKE_CXX_EXTENSIONS OFF)
   add_library(sinew_warnings INTERFACE)
-  target_compile_options(sinew_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror=return-type)
+  target_compile_options(sinew_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Werror=return-type>)
 endif()
 
 if(SINEW_BUILD_EXAMPLES)

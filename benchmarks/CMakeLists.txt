@@ -31,3 +31,10 @@ if(BULLET_FOUND)
 else()
   message(STATUS "sinew: Bullet not found; bench_bullet is not built (apt install libbullet-dev)")
 endif()
+
+# the kernels on a GPU (benchmarks/cuda), where nvcc is found; it runs only where a GPU is
+if(SINEW_CUDA)
+  add_executable(bench_cuda cuda/bench_cuda.cu)
+  target_link_libraries(bench_cuda PRIVATE sinew::cuda benchmark::benchmark)
+  target_compile_options(bench_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-O3>)
+endif()

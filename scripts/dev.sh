@@ -11,7 +11,7 @@ case "${1:-}" in
     shift
     bash scripts/setup.sh
     cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_BENCHMARKS=OFF \
-      -DSINEW_CHECK_HEADERS=OFF
+      -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
     cmake --build build -j "$jobs" --target knee_flexion
     ./build/examples/knee_flexion --out out/knee "$@"
     ;;
@@ -33,7 +33,7 @@ case "${1:-}" in
     ./build-test/consumer-subdir/consumer
     # sanitizers: AddressSanitizer and UndefinedBehaviorSanitizer over the same tests
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSINEW_BUILD_TESTS=ON -DSINEW_BUILD_BENCHMARKS=OFF \
-      -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF \
+      -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
       -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
     cmake --build build-asan -j "$jobs"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \

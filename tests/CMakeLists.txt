@@ -19,7 +19,8 @@ set(SINEW_TEST_SOURCES
   model/test_polygons.cpp
   model/test_slices_model.cpp
   scene/test_scene.cpp
-  scene/test_stability.cpp)
+  scene/test_stability.cpp
+  cuda/test_emulated.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -45,12 +46,18 @@ foreach(slot IN ITEMS INTEGRATOR COLLISION EXECUTION TISSUE)
   endif()
   set_tests_properties("compile-fail: wrong ${lower} policy" PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
 endforeach()
+add_test(NAME "compile-fail: a device policy (Cuda) in a scene"
+  COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE ${fail_src} COMMAND_EXPAND_LISTS)
+set_tests_properties("compile-fail: a device policy (Cuda) in a scene" PROPERTIES
+  PASS_REGULAR_EXPRESSION "a Scene cannot step on the GPU yet")
 add_test(NAME "compile-fail: control with the right policies compiles"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} ${fail_src} COMMAND_EXPAND_LISTS)
 
 # every public header compiles on its own
 if(SINEW_CHECK_HEADERS)
   file(GLOB_RECURSE headers RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/sinew/*.hpp)
+  # the Cuda policy's header is for nvcc alone (cuda/headers.cu compiles it)
+  list(REMOVE_ITEM headers sinew/exec/cuda.hpp)
   set(header_tus)
   foreach(h IN LISTS headers)
     string(MAKE_C_IDENTIFIER ${h} id)
@@ -62,18 +69,23 @@ if(SINEW_CHECK_HEADERS)
   target_link_libraries(sinew_headers_self_contained PRIVATE sinew::sinew sinew_warnings)
 
   # the GPU-ready layers compile with nvcc, where it exists
-  find_program(SINEW_NVCC nvcc HINTS /usr/local/cuda/bin)
-  if(SINEW_NVCC)
-    message(STATUS "sinew: nvcc found at ${SINEW_NVCC}; the CUDA header check runs as a test")
-    add_test(NAME "nvcc: core, exec, kernels and integrate headers compile"
-      COMMAND ${SINEW_NVCC} -std=c++17 --expt-relaxed-constexpr -diag-suppress 20012 -Xcompiler -fopenmp
+  if(SINEW_CUDA)
+    message(STATUS "sinew: the CUDA header check runs as a test")
+    add_test(NAME "nvcc: core, exec (Cuda too), kernels and integrate headers compile"
+      COMMAND ${CMAKE_CUDA_COMPILER} -std=c++17 --expt-relaxed-constexpr -diag-suppress 20012 -Xcompiler -fopenmp
         "-I${PROJECT_SOURCE_DIR}/include"
         "-I${EIGEN3_INCLUDE_DIR}"
         -c ${CMAKE_CURRENT_SOURCE_DIR}/cuda/headers.cu -o ${CMAKE_CURRENT_BINARY_DIR}/cuda_headers.o
       COMMAND_EXPAND_LISTS)
-  else()
-    message(STATUS "sinew: nvcc not found; the CUDA header check is skipped")
   endif()
+endif()
+
+# the kernels on a GPU against CPU loops (tests/cuda); skipped, with the reason, where no GPU is
+if(SINEW_CUDA)
+  add_executable(test_cuda cuda/test_cuda.cu)
+  target_link_libraries(test_cuda PRIVATE sinew::cuda Catch2::Catch2)
+  add_test(NAME "test_cuda: kernels on the GPU match CPU loops" COMMAND test_cuda)
+  set_tests_properties("test_cuda: kernels on the GPU match CPU loops" PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # the code stays formatted with the project's .clang-format

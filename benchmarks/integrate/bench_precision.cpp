@@ -11,6 +11,8 @@
 // error_angle (the knee angle [rad]), error_volume (the largest muscle volume ratio difference).
 // `bench_precision --run NAME` runs one configuration once, without Google Benchmark, for
 // callgrind (benchmarks/callgrind_precision.sh counts its instructions).
+// `--knee-reference-dt=DT` sets RK4's dt for the knee's reference (1e-5 s); `--references-only`
+// computes the references, prints their verdicts and stops.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -243,6 +245,9 @@ void add_integrator(const char* iname) {
                          }});
 }
 
+/// RK4's dt for the knee's reference (--knee-reference-dt=); 1e-5 s by default (docs/benchmarks.md).
+S knee_reference_dt = 1e-5;
+
 void make_references() {
   Reference& c = references()["chain"];
   c.dt = 1e-6;
@@ -250,7 +255,7 @@ void make_references() {
   c.half = run_chain<sinew::RK4>(0.2, c.dt / 2);
   c.change = compare(c.half, c.at).position;
   Reference& k = references()["knee"];
-  k.dt = 1e-5;
+  k.dt = knee_reference_dt;
   k.at = run_knee<sinew::RK4>(0.5, k.dt);
   k.half = run_knee<sinew::RK4>(0.5, k.dt / 2);
   k.change = compare(k.half, k.at).position;
@@ -261,6 +266,19 @@ __attribute__((noinline)) Errors run_config(const Config& c) { return c.run(); }
 }  // namespace
 
 int main(int argc, char** argv) {
+  // this binary's own options, taken out before Google Benchmark reads the rest
+  bool references_only = false;
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.rfind("--knee-reference-dt=", 0) == 0)
+      knee_reference_dt = std::stod(a.substr(20));
+    else if (a == "--references-only")
+      references_only = true;
+    else
+      argv[kept++] = argv[i];
+  }
+  argc = kept;
   add_integrator<sinew::SemiImplicitEuler>("semi-implicit");
   add_integrator<sinew::ExplicitEuler>("explicit-euler");
   add_integrator<sinew::VelocityVerlet>("verlet");
@@ -304,6 +322,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "reference %s: %s: %s\n", p.c_str(), text, ok ? "accepted" : "REJECTED");
     benchmark::AddCustomContext("reference_" + p, std::string(ok ? "accepted: " : "rejected: ") + text);
   }
+  if (references_only) return 0;
   for (const Config& c : configs())
     benchmark::RegisterBenchmark(("BM_WorkPrecision/" + c.name).c_str(), [c](benchmark::State& st) {
       Errors e;

@@ -1,10 +1,12 @@
-// Compiles the GPU-ready layers (core, exec, kernels, integrate) with nvcc, and instantiates
-// every kernel in a __global__ function so that its device code is generated.
+// Compiles the GPU-ready layers (core, exec with the Cuda policy, kernels, integrate) with nvcc,
+// and instantiates every kernel in a __global__ function and through the Cuda policy, so that
+// its device code is generated.
 #include <sinew/core/config.hpp>
 #include <sinew/core/error.hpp>
 #include <sinew/core/math.hpp>
 #include <sinew/core/view.hpp>
 #include <sinew/exec/concept.hpp>
+#include <sinew/exec/cuda.hpp>
 #include <sinew/exec/openmp.hpp>
 #include <sinew/exec/reduce.hpp>
 #include <sinew/exec/serial.hpp>
@@ -55,6 +57,13 @@ void instantiate() {
   run<<<1, 1>>>(Rk4Finish<S>{}, 0);
   run<<<1, 1>>>(ElementFit<S>{}, 0);
   run<<<1, 1>>>(PointGoalAccel<S>{}, 0);
+  // the same kernels through the Cuda policy
+  const sinew::Cuda cuda{};
+  for_each(cuda, 0, SpringChainAccel<S>{});
+  for_each(cuda, 0, ElementFit<S, 3>{});
+  for_each(cuda, 0, PointGoalAccel<S, 8>{});
+  (void)reduce(cuda, 0, S(0), sinew::detail::probe_term{});
+  static_assert(sinew::is_execution_policy_v<sinew::Cuda>);
 }
 
 template void instantiate<float>();

@@ -13,6 +13,22 @@ using Bad = sinew::Scene<sinew::RK4, float, sinew::Serial, M>;
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, double, M>;
 #elif defined(SINEW_FAIL_TISSUE)
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, sinew::Serial>;
+#elif defined(SINEW_FAIL_DEVICE)
+// a policy over device memory (as sinew::Cuda): the scene's host arrays must not reach it
+namespace user {
+struct OnDevice {
+  static constexpr bool device_memory = true;
+};
+template <class K>
+void for_each(const OnDevice&, sinew::index n, const K& k) {
+  for (sinew::index i = 0; i < n; ++i) k(i);
+}
+template <class T, class F>
+T reduce(const OnDevice&, sinew::index n, T zero, const F& f) {
+  return sinew::reduce(sinew::Serial{}, n, zero, f);
+}
+}  // namespace user
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, user::OnDevice, M>;
 #else
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, M>;
 #endif

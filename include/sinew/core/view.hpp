@@ -17,7 +17,10 @@ struct Span {
   index size = 0;
 
   SINEW_HD T& operator[](index i) const { return data[i]; }
-  SINEW_HD operator Span<const T>() const { return {data, size}; }
+  template <class U = T, std::enable_if_t<!std::is_const_v<U>, int> = 0>
+  SINEW_HD operator Span<const U>() const {
+    return {data, size};
+  }
 };
 
 /// Three coordinate arrays of `size` points: x[i], y[i], z[i] (structure of arrays).
@@ -38,7 +41,10 @@ struct Points {
     y[i] = p(1);
     z[i] = p(2);
   }
-  SINEW_HD operator Points<const value_type>() const { return {x, y, z, size}; }
+  template <class U = T, std::enable_if_t<!std::is_const_v<U>, int> = 0>
+  SINEW_HD operator Points<const U>() const {
+    return {x, y, z, size};
+  }
 
   /// The points [first, first + count) of this view.
   SINEW_HD Points sub(index first, index count) const { return {x + first, y + first, z + first, count}; }

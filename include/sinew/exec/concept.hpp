@@ -31,6 +31,15 @@ struct has_reduce<E, std::void_t<decltype(reduce(std::declval<const E&>(), index
 
 }  // namespace detail
 
+/// True for a policy whose kernels see device memory only (Cuda): it says so with
+/// `static constexpr bool device_memory = true`.
+template <class E, class = void>
+struct runs_on_device : std::false_type {};
+template <class E>
+struct runs_on_device<E, std::enable_if_t<E::device_memory>> : std::true_type {};
+template <class E>
+inline constexpr bool runs_on_device_v = runs_on_device<E>::value;
+
 /// True when E models the Execution concept (docs/concepts/execution.md).
 template <class E>
 inline constexpr bool is_execution_policy_v =

@@ -295,8 +295,8 @@ std::vector<io::BoneMesh<S>> bone_meshes_from_slices(const io::SliceStack& st, c
   std::vector<io::BoneMesh<S>> out;
   for (const auto& [label, info] : mf.labels) {
     if (info.kind != io::TissueKind::bone) continue;
-    const auto mapped =
-        std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == info.name; });
+    const std::string& name = info.name;  // a lambda captures no structured binding in C++17
+    const auto mapped = std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == name; });
     if (mapped == o.bones.end())
       throw InvalidInput(mf.path.string() + ": bone '" + info.name + "' (label " + std::to_string(label) +
                          ") rides on no skeleton bone: map it in SliceModelOptions::bones");

@@ -94,6 +94,10 @@ class BasicScene {
   static_assert(is_execution_policy_v<Exec>,
                 "sinew::Scene: the third policy is not an Execution policy. `for_each(exec, n, kernel)` and "
                 "`reduce(exec, n, zero, term)` must be found for it; see docs/concepts/execution.md");
+  static_assert(!runs_on_device_v<Exec>,
+                "sinew::Scene: the execution policy runs kernels on device memory (Cuda), and a Scene keeps its state, "
+                "tissues and skeleton in host memory: a Scene cannot step on the GPU yet. Launch the kernels on "
+                "DeviceBuffers with for_each(Cuda{}, n, kernel); see docs/concepts/execution.md");
   static_assert((is_tissue_v<Tissues> && ...),
                 "sinew::Scene: a tissue argument is not a Tissue model; see docs/concepts/tissue.md");
   static_assert((std::is_same_v<typename detail::scalar_of<Tissues>::type, S> && ...),
