@@ -256,7 +256,7 @@ void check_spring(const Device& dev) {
   require_close("spring: a_z", az, Device::download(daz), scale, tol);
 }
 
-/// Rotation fit: A = R P with R a random rotation and P symmetric with eigenvalues in [0.5, 1.5],
+/// Rotation fit: A = R P with R a random rotation and P = Q diag(l) Q^T, l in [0.5, 1.5],
 /// fitted from a warm start 0.3 rad off. Both runs stop when the turn |omega| < 16 eps (or after
 /// 20 steps), so each is within about 16 eps rad of the polar factor, whose condition here is
 /// 2 / (sigma_i + sigma_j) <= 2; the unit quaternions (up to sign) may then differ by
@@ -265,12 +265,14 @@ template <class Device, class S>
 void check_rotation_fit(const Device& dev) {
   std::mt19937 rng(11);
   std::normal_distribution<double> nd;
+  std::uniform_real_distribution<double> unit;
   const index m = 4096;
   std::vector<S> a(std::size_t(9 * m)), q(std::size_t(4 * m));
   for (index i = 0; i < m; ++i) {
     const Eigen::Quaterniond r = Eigen::Quaterniond(nd(rng), nd(rng), nd(rng), nd(rng)).normalized();
-    Eigen::Matrix3d B = Eigen::Matrix3d::NullaryExpr([&](Eigen::Index, Eigen::Index) { return 0.15 * nd(rng); });
-    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() + 0.5 * (B + B.transpose()) * 0.5;
+    const Eigen::Matrix3d Q = Eigen::Quaterniond(nd(rng), nd(rng), nd(rng), nd(rng)).normalized().toRotationMatrix();
+    const Eigen::Vector3d l(0.5 + unit(rng), 0.5 + unit(rng), 0.5 + unit(rng));
+    const Eigen::Matrix3d P = Q * l.asDiagonal() * Q.transpose();
     const Eigen::Matrix3d A = r.toRotationMatrix() * P;
     for (int e = 0; e < 9; ++e) a[std::size_t(9 * i + e)] = S(A(e / 3, e % 3));
     const Eigen::Quaterniond w =
