@@ -24,6 +24,9 @@ set(SINEW_TEST_SOURCES
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
+  if(name STREQUAL "test_emulated")
+    target_sources(${name} PRIVATE cuda/knee_state.cpp)
+  endif()
   target_link_libraries(${name} PRIVATE sinew::sinew sinew_warnings Catch2::Catch2WithMain)
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
@@ -82,7 +85,8 @@ endif()
 
 # the kernels on a GPU against CPU loops (tests/cuda); skipped, with the reason, where no GPU is
 if(SINEW_CUDA)
-  add_executable(test_cuda cuda/test_cuda.cu)
+  # the knee scene's steps are host code: knee_state.cpp is compiled by the host compiler
+  add_executable(test_cuda cuda/test_cuda.cu cuda/knee_state.cpp)
   target_link_libraries(test_cuda PRIVATE sinew::cuda Catch2::Catch2)
   add_test(NAME "test_cuda: kernels on the GPU match CPU loops" COMMAND test_cuda)
   set_tests_properties("test_cuda: kernels on the GPU match CPU loops" PROPERTIES SKIP_RETURN_CODE 77)

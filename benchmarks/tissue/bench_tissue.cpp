@@ -33,6 +33,13 @@ void BM_ShapeMatching(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   sinew::bench::per_element(state, double(n));
+  // the least traffic of one evaluation, each array once: per element its 8 slots' point index,
+  // rest offset and pull (written), k, d, the rotation in and out and the centroid; per point
+  // x and v for each of the two passes, its 8 slot entries, the 8 pulls it reads, K, D, share,
+  // 1/m and its acceleration (about 0.96 kB per point in double, 0.54 kB in float)
+  const double e = double(skin.element_count()), t = sizeof(T);
+  sinew::bench::bandwidth(state,
+                          e * (8 * 8 + (8 * 3 + 8 * 3 + 2 + 8 + 3) * t) + double(n) * (8 * 8 + (12 + 24 + 7) * t));
 }
 
 /// The surface update of `chains` muscles of 16 segments and 12 vertices per ring, ns per vertex.
@@ -64,6 +71,7 @@ void BM_SurfaceUpdate(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   sinew::bench::per_element(state, double(surf.vertex_count()));
+  sinew::bench::bandwidth(state, double(surf.vertex_count()) * 3 * sizeof(S));  // each vertex written once
 }
 
 }  // namespace

@@ -15,6 +15,9 @@ TEMPLATE_TEST_CASE("kernels on the device: shape matching matches the CPU loop",
 TEMPLATE_TEST_CASE("kernels on the device: closest-point projection matches the CPU loop", "[cuda]", float, double) {
   cuda_checks::check_projection<TestDevice, TestType>(test_device());
 }
+TEST_CASE("kernels on the device: the knee scene's muscle and fat forces match the CPU loop", "[cuda]") {
+  cuda_checks::check_knee_forces(test_device());
+}
 TEMPLATE_TEST_CASE("kernels on the device: each integrator's update kernels match the CPU loop", "[cuda]", float,
                    double) {
   cuda_checks::check_updates<TestDevice, TestType>(test_device());

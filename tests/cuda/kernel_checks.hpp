@@ -14,20 +14,7 @@
 
 #include <catch2/catch.hpp>
 
-#include <sinew/core/view.hpp>
-#include <sinew/exec/serial.hpp>
-#include <sinew/geometry/closest.hpp>
-#include <sinew/integrate/explicit_euler.hpp>
-#include <sinew/integrate/rk4.hpp>
-#include <sinew/integrate/semi_implicit_euler.hpp>
-#include <sinew/integrate/velocity_verlet.hpp>
-#include <sinew/kernels/polar.hpp>
-#include <sinew/kernels/shape_matching.hpp>
-#include <sinew/kernels/spring.hpp>
-#include <sinew/kernels/update.hpp>
-#include <sinew/model/from_slices.hpp>
-#include <sinew/model/lattice.hpp>
-#include <sinew/tissue/shape_matching_skin.hpp>
+#include <sinew/sinew.hpp>
 
 namespace cuda_checks {
 
@@ -186,8 +173,8 @@ struct ValueTerm {
 
 // ------------------------------------------------------------------ the checks
 
-/// Spring force: chains of 64 points (zero springs between chains), random positions, velocities,
-/// rest lengths and masses. Each acceleration is m^-1 (T_r u_r - T_l u_l) + g with
+/// Spring force (SpringChainAccel), a kernel over host arrays of n points run in a CPU loop and,
+/// over copies of its arrays, on the device. Each acceleration is m^-1 (T_r u_r - T_l u_l) + g with
 /// T = k (l - L) + D dl/dt. Each tension comes from about a dozen roundings (three squares,
 /// two sums, a square root, a division, the products and sums of T), so a tension is within
 /// 8 eps (k (l + |L|) + D |dv|) of exact, its direction within 4 eps, and the acceleration within
@@ -195,65 +182,68 @@ struct ValueTerm {
 /// device's default) differ from separate roundings by no more than that; the check allows
 /// 32 eps s_p. A wrong index or pointer is off by O(s_p).
 template <class Device, class S>
-void check_spring(const Device& dev) {
-  std::mt19937 rng(7);
-  const index n = 64 * 97;
-  auto x = uniform<S>(rng, std::size_t(n), -0.01, 0.01), y = uniform<S>(rng, std::size_t(n), -0.01, 0.01),
-       z = uniform<S>(rng, std::size_t(n), -0.01, 0.01);
-  for (index i = 0; i < n; ++i) z[std::size_t(i)] += S(0.01) * S(i % 64);  // chains along z
-  auto vx = uniform<S>(rng, std::size_t(n), -1, 1), vy = uniform<S>(rng, std::size_t(n), -1, 1),
-       vz = uniform<S>(rng, std::size_t(n), -1, 1);
-  auto k = uniform<S>(rng, std::size_t(n), 1e3, 1e4), rest = uniform<S>(rng, std::size_t(n), 0.005, 0.012),
-       damp = uniform<S>(rng, std::size_t(n), 0, 5), inv = uniform<S>(rng, std::size_t(n), 10, 100);
-  for (index i = 63; i < n; i += 64) k[std::size_t(i)] = damp[std::size_t(i)] = 0;  // between chains
-  for (index i = 0; i < n; i += 64) inv[std::size_t(i)] = 0;                        // attached
-  const S g = S(-9.81);
+void compare_chain(const Device& dev, sinew::kernels::SpringChainAccel<S> host, const std::string& what) {
+  const index n = host.n;
+  const auto np = std::size_t(n), ns = std::size_t(n - 1);
+  auto copy = [](const S* p, std::size_t m) { return std::vector<S>(p, p + m); };
+  const std::vector<S> x = copy(host.x, np), y = copy(host.y, np), z = copy(host.z, np), vx = copy(host.vx, np),
+                       vy = copy(host.vy, np), vz = copy(host.vz, np), k = copy(host.k, ns),
+                       rest = copy(host.rest_eff, ns), damp = copy(host.damping, ns), inv = copy(host.inv_mass, np);
   // the CPU loop
-  std::vector<S> ax(x.size()), ay(x.size()), az(x.size());
-  const sinew::kernels::SpringChainAccel<S> host{x.data(),  y.data(),    z.data(),    vx.data(),  vy.data(), vz.data(),
-                                                 k.data(),  rest.data(), damp.data(), inv.data(), ax.data(), ay.data(),
-                                                 az.data(), S(0),        S(0),        g,          n};
+  std::vector<S> ax(np), ay(np), az(np);
+  host.ax = ax.data(), host.ay = ay.data(), host.az = az.data();
   for (index i = 0; i + 2 < n; ++i) host(i);
   host.boundary(0), host.boundary(n - 1);
   // the same on the device
   auto dx = Device::upload(x), dy = Device::upload(y), dz = Device::upload(z), dvx = Device::upload(vx),
        dvy = Device::upload(vy), dvz = Device::upload(vz), dk = Device::upload(k), dr = Device::upload(rest),
        dd = Device::upload(damp), di = Device::upload(inv);
-  auto dax = Device::upload(std::vector<S>(std::size_t(n))), day = Device::upload(std::vector<S>(std::size_t(n))),
-       daz = Device::upload(std::vector<S>(std::size_t(n)));
-  const sinew::kernels::SpringChainAccel<S> chain{Device::ptr(dx),
-                                                  Device::ptr(dy),
-                                                  Device::ptr(dz),
-                                                  Device::ptr(dvx),
-                                                  Device::ptr(dvy),
-                                                  Device::ptr(dvz),
-                                                  Device::ptr(dk),
-                                                  Device::ptr(dr),
-                                                  Device::ptr(dd),
-                                                  Device::ptr(di),
-                                                  Device::ptr(dax),
-                                                  Device::ptr(day),
-                                                  Device::ptr(daz),
-                                                  S(0),
-                                                  S(0),
-                                                  g,
-                                                  n};
+  auto dax = Device::upload(std::vector<S>(np)), day = Device::upload(std::vector<S>(np)),
+       daz = Device::upload(std::vector<S>(np));
+  sinew::kernels::SpringChainAccel<S> chain = host;
+  chain.x = Device::ptr(dx), chain.y = Device::ptr(dy), chain.z = Device::ptr(dz);
+  chain.vx = Device::ptr(dvx), chain.vy = Device::ptr(dvy), chain.vz = Device::ptr(dvz);
+  chain.k = Device::ptr(dk), chain.rest_eff = Device::ptr(dr), chain.damping = Device::ptr(dd);
+  chain.inv_mass = Device::ptr(di), chain.ax = Device::ptr(dax), chain.ay = Device::ptr(day),
+  chain.az = Device::ptr(daz);
   for_each(dev.policy, n - 2, chain);
   for_each(dev.policy, 2, ChainEnds<S>{chain});
   // the scale of each point's terms
-  std::vector<S> scale(std::size_t(n), std::abs(g));
-  for (index j = 0; j + 1 < n; ++j) {
-    const auto u = std::size_t(j), w = u + 1;
+  const S g = std::abs(host.gx) + std::abs(host.gy) + std::abs(host.gz);
+  std::vector<S> scale(np, g);
+  for (std::size_t u = 0; u + 1 < np; ++u) {
+    const std::size_t w = u + 1;
     const S l =
         std::sqrt((x[w] - x[u]) * (x[w] - x[u]) + (y[w] - y[u]) * (y[w] - y[u]) + (z[w] - z[u]) * (z[w] - z[u]));
     const S dv = std::abs(vx[w] - vx[u]) + std::abs(vy[w] - vy[u]) + std::abs(vz[w] - vz[u]);
-    const S t = k[u] * (l + rest[u]) + damp[u] * dv;
+    const S t = k[u] * (l + std::abs(rest[u])) + damp[u] * dv;
     scale[u] += inv[u] * t, scale[w] += inv[w] * t;
   }
   const S tol = 32 * eps<S>;
-  require_close("spring: a_x", ax, Device::download(dax), scale, tol);
-  require_close("spring: a_y", ay, Device::download(day), scale, tol);
-  require_close("spring: a_z", az, Device::download(daz), scale, tol);
+  require_close(what + ": a_x", ax, Device::download(dax), scale, tol);
+  require_close(what + ": a_y", ay, Device::download(day), scale, tol);
+  require_close(what + ": a_z", az, Device::download(daz), scale, tol);
+}
+
+/// Spring force on chains of 64 points (zero springs between chains, attached first points),
+/// random positions, velocities, rest lengths and masses.
+template <class Device, class S>
+void check_spring(const Device& dev) {
+  std::mt19937 rng(7);
+  const index n = 64 * 97;
+  const auto np = std::size_t(n);
+  auto x = uniform<S>(rng, np, -0.01, 0.01), y = uniform<S>(rng, np, -0.01, 0.01), z = uniform<S>(rng, np, -0.01, 0.01);
+  for (index i = 0; i < n; ++i) z[std::size_t(i)] += S(0.01) * S(i % 64);  // chains along z
+  auto vx = uniform<S>(rng, np, -1, 1), vy = uniform<S>(rng, np, -1, 1), vz = uniform<S>(rng, np, -1, 1);
+  auto k = uniform<S>(rng, np, 1e3, 1e4), rest = uniform<S>(rng, np, 0.005, 0.012), damp = uniform<S>(rng, np, 0, 5),
+       inv = uniform<S>(rng, np, 10, 100);
+  for (index i = 63; i < n; i += 64) k[std::size_t(i)] = damp[std::size_t(i)] = 0;  // between chains
+  for (index i = 0; i < n; i += 64) inv[std::size_t(i)] = 0;                        // attached
+  compare_chain(dev,
+                sinew::kernels::SpringChainAccel<S>{x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(),
+                                                    k.data(), rest.data(), damp.data(), inv.data(), nullptr, nullptr,
+                                                    nullptr, S(0), S(0), S(-9.81), n},
+                "spring");
 }
 
 /// Rotation fit: A = R P with R a random rotation and P = Q diag(l) Q^T, l in [0.5, 1.5],
@@ -297,31 +287,20 @@ void check_rotation_fit(const Device& dev) {
   require_close("rotation fit: quaternions", host_q, dev_q, std::vector<S>(host_q.size(), S(1)), 64 * eps<S>);
 }
 
-/// Shape matching on a 9 x 7 x 5 box lattice (ShapeMatchingSkin's own kernels and arrays),
-/// deformed at random: ElementFit (3 warm-started rotation steps) then PointGoalAccel. Each
-/// pull P = k (c + R r) + d mean(v) carries the centroid's 8 eps |c| and each rotation step's
-/// about 24 eps (the moment matrix's sums of 8 products, omega's sums of 9, the normalisation),
-/// 3 steps: k (8 eps |c| + 72 eps |r|); the gather's sum of the pulls minus K x + D v (terms that
-/// nearly cancel) adds 8 eps of their magnitudes. With s_i = w_i share_i (sum over i's slots of
-/// k_e (|c_e| + |r|) + d_e |mean v_e|, + K_i |x_i| + D_i |v_i|) + |g| the acceleration is within
-/// about 88 eps s_i; the check allows 128 eps s_i, and 16 eps on the centroids.
+/// Shape matching (ShapeMatchingSkin's own kernels and arrays, copied for the device) at state
+/// (x, v): ElementFit (3 warm-started rotation steps) then PointGoalAccel, in a CPU loop and on
+/// the device. Each pull P = k (c + R r) + d mean(v) carries the centroid's 8 eps |c| and each
+/// rotation step's about 24 eps (the moment matrix's sums of 8 products, omega's sums of 9, the
+/// normalisation), 3 steps: k (8 eps |c| + 72 eps |r|); the gather's sum of the pulls minus
+/// K x + D v (terms that nearly cancel) adds 8 eps of their magnitudes. With
+/// s_i = w_i share_i (sum over i's slots of k_e (|c_e| + |r|) + d_e |mean v_e|, + K_i |x_i| + D_i |v_i|) + |g|
+/// the acceleration is within about 88 eps s_i; the check allows 128 eps s_i, and 16 eps on the
+/// centroids (against |c| + 5 cm). The skin's rotations advance by the CPU loop's fit.
 template <class Device, class S>
-void check_shape_matching(const Device& dev) {
+void compare_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, const std::vector<S>& x,
+                  const std::vector<S>& vel, const std::string& what) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
-  sinew::SkinSpec<S> spec = sinew::model::box_lattice<S>(9, 7, 5, S(0.01), S(400), S(0.5), S(0.002));
-  sinew::ShapeMatchingSkin<S> skin(spec);
   const index np = skin.point_count(), ne = skin.element_count();
-  std::mt19937 rng(5);
-  // rest, turned by 0.4 rad, stretched 10 % along x, with noise of 1 mm; random velocities
-  const Eigen::Matrix<S, 3, 3> T =
-      Eigen::AngleAxis<S>(S(0.4), vec3(1, 2, 3).normalized()).toRotationMatrix() * vec3(S(1.1), 1, 1).asDiagonal();
-  auto noise = uniform<S>(rng, std::size_t(3 * np), -0.001, 0.001);
-  auto vel = uniform<S>(rng, std::size_t(3 * np), -0.2, 0.2);
-  std::vector<S> x(std::size_t(3 * np));
-  for (index i = 0; i < np; ++i) {
-    const vec3 p = T * spec.points[std::size_t(i)];
-    for (int c = 0; c < 3; ++c) x[std::size_t(c * np + i)] = p(c) + noise[std::size_t(3 * i + c)];
-  }
   const sinew::Points<const S> hx = sinew::points_in_blocks<const S>(x.data(), np),
                                hv = sinew::points_in_blocks<const S>(vel.data(), np);
   // the kernels with the skin's host arrays; copies of each array for the device
@@ -380,7 +359,7 @@ void check_shape_matching(const Device& dev) {
     for (index e = 0; e < ne; ++e) cscale.push_back(std::abs(h[e]) + S(0.05));
   };
   centroids(fit.cx, cx), centroids(fit.cy, cy), centroids(fit.cz, cz);
-  require_close("shape matching: centroids", hc, dc, cscale, 16 * eps<S>);
+  require_close(what + ": centroids", hc, dc, cscale, 16 * eps<S>);
   // accelerations, against each point's scale
   std::vector<S> scale(std::size_t(3 * np), std::abs(g(2)));
   for (index i = 0; i < np; ++i) {
@@ -397,7 +376,28 @@ void check_shape_matching(const Device& dev) {
     s += gather.k_sum[i] * hx.get(i).norm() + gather.d_sum[i] * hv.get(i).norm();
     for (int c = 0; c < 3; ++c) scale[std::size_t(c * np + i)] += gather.inv_mass[i] * gather.share[i] * s;
   }
-  require_close("shape matching: accelerations", ax, Device::download(da), scale, 128 * eps<S>);
+  require_close(what + ": accelerations", ax, Device::download(da), scale, 128 * eps<S>);
+}
+
+/// Shape matching on a 9 x 7 x 5 box lattice, turned by 0.4 rad, stretched 10 % along x, with
+/// noise of 1 mm and random velocities.
+template <class Device, class S>
+void check_shape_matching(const Device& dev) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  sinew::SkinSpec<S> spec = sinew::model::box_lattice<S>(9, 7, 5, S(0.01), S(400), S(0.5), S(0.002));
+  sinew::ShapeMatchingSkin<S> skin(spec);
+  const index np = skin.point_count();
+  std::mt19937 rng(5);
+  const Eigen::Matrix<S, 3, 3> T =
+      Eigen::AngleAxis<S>(S(0.4), vec3(1, 2, 3).normalized()).toRotationMatrix() * vec3(S(1.1), 1, 1).asDiagonal();
+  auto noise = uniform<S>(rng, std::size_t(3 * np), -0.001, 0.001);
+  auto vel = uniform<S>(rng, std::size_t(3 * np), -0.2, 0.2);
+  std::vector<S> x(std::size_t(3 * np));
+  for (index i = 0; i < np; ++i) {
+    const vec3 p = T * spec.points[std::size_t(i)];
+    for (int c = 0; c < 3; ++c) x[std::size_t(c * np + i)] = p(c) + noise[std::size_t(3 * i + c)];
+  }
+  compare_skin(dev, skin, x, vel, "shape matching");
 }
 
 /// Closest-point projection against a closed tube (model::tube_mesh, 12 rings of 16), for points
@@ -459,6 +459,34 @@ void check_projection(const Device& dev) {
   CHECK(inside > m / 20);             // enough of the box lies inside the tube to test the projection
   CHECK(hp.size() > 3 * u * 9 / 10);  // and few points are ties
   require_close("projection: projected points", hp, gp, std::vector<S>(hp.size(), R), 64 * eps<S>);
+}
+
+/// The knee scene's tissues and state after 0.2 s of the flexion (knee_state.cpp, compiled by the
+/// host compiler: the scene's step is host code).
+struct KneeState {
+  sinew::SpringMuscle<double> muscles;
+  sinew::ShapeMatchingSkin<double> fat;
+  std::vector<double> mx, mv, fx, fv;  ///< positions and velocities, x, y, z blocks
+  double knee_angle = 0;               ///< [rad]
+};
+KneeState knee_after_flexion();
+
+/// The knee scene's force evaluation on the device: the phantom's model flexed for 0.2 s on the
+/// CPU (semi-implicit Euler, the projection rule, dt 6e-4 s), then its muscles' spring kernel and
+/// its fat's fit and gather over the scene's own arrays and state, in a CPU loop and on the device
+/// (compare_chain, compare_skin and their tolerances). The scene's step itself stays on the CPU.
+template <class Device>
+void check_knee_forces(const Device& dev) {
+  using S = double;
+  const KneeState k = knee_after_flexion();
+  CHECK(k.knee_angle > 0.01);  // it began to flex
+  const index nm = k.muscles.point_count();
+  compare_chain(dev,
+                k.muscles.kernel(sinew::points_in_blocks<const S>(k.mx.data(), nm),
+                                 sinew::points_in_blocks<const S>(k.mv.data(), nm), sinew::Points<S>{},
+                                 Eigen::Matrix<S, 3, 1>(0, 0, S(-9.81))),
+                "knee muscles");
+  compare_skin(dev, k.fat, k.fx, k.fv, "knee fat");
 }
 
 /// Each integrator's update kernel on random arrays: one or two roundings per output of values

@@ -58,11 +58,16 @@ __global__ void cuda_for_each(Kernel k, index n) {
   if (i < n) k(i);
 }
 
-/// One thread per reduction block, each summing its block in order (as Serial does).
+/// One thread per reduction block, each summing its block in order: detail::block_sum's sum, in
+/// device code (block_sum stays host-only, so that host terms need no device marker).
 template <class T, class Term>
 __global__ void cuda_block_sums(Term term, index n, T zero, T* out) {
   const index b = index(blockIdx.x) * index(blockDim.x) + index(threadIdx.x);
-  if (b < block_count(n)) out[b] = block_sum(b, n, zero, term);
+  if (b * reduce_block >= n) return;
+  const index end = (b + 1) * reduce_block < n ? (b + 1) * reduce_block : n;
+  T s = zero;
+  for (index i = b * reduce_block; i < end; ++i) s = s + term(i);
+  out[b] = s;
 }
 
 inline unsigned cuda_grid(index n, int block) { return static_cast<unsigned>((n + block - 1) / block); }

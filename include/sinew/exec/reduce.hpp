@@ -21,10 +21,10 @@ namespace sinew::detail {
 /// Elements per reduction block. Fixed, so that sums are bitwise equal on any thread count.
 inline constexpr index reduce_block = 4096;
 
-SINEW_HD inline index block_count(index n) { return (n + reduce_block - 1) / reduce_block; }
+inline index block_count(index n) { return (n + reduce_block - 1) / reduce_block; }
 
 template <class T, class Term>
-SINEW_HD inline T block_sum(index b, index n, T zero, const Term& term) {
+inline T block_sum(index b, index n, T zero, const Term& term) {
   const index end = (b + 1) * reduce_block < n ? (b + 1) * reduce_block : n;
   T s = zero;
   for (index i = b * reduce_block; i < end; ++i) s = s + term(i);

@@ -1,0 +1,42 @@
+// The knee scene after 0.2 s of the flexion, for tests/cuda's check of its forces on the device;
+// host code, compiled by the host compiler.
+#include "kernel_checks.hpp"
+
+namespace cuda_checks {
+
+KneeState knee_after_flexion() {
+  using S = double;
+  const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
+  sinew::SceneOptions<S> o;
+  o.dt = 6e-4;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial, sinew::SpringMuscle<S>,
+               sinew::ShapeMatchingSkin<S>>
+      scene(model.skeleton, o, model.muscles, model.fat);
+  auto& muscles = scene.tissue<0>();
+  for (int k = 0; k < 333; ++k) {
+    for (const index f : {0, 1}) muscles.set_activation(f, sinew::model::flexor_activation(scene.time(), 0.85));
+    scene.step();
+  }
+  // each tissue's state as x, y, z blocks
+  std::vector<S> mx, mv, fx, fv;
+  auto flat = [](sinew::Points<const S> p) {
+    std::vector<S> out(p.x, p.x + p.size);
+    out.insert(out.end(), p.y, p.y + p.size), out.insert(out.end(), p.z, p.z + p.size);
+    return out;
+  };
+  scene.visit_tissues([&](const auto& t, sinew::Points<const S> x, sinew::Points<const S> v) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(t)>, sinew::SpringMuscle<S>>)
+      mx = flat(x), mv = flat(v);
+    else
+      fx = flat(x), fv = flat(v);
+  });
+  return {scene.tissue<0>(),
+          scene.tissue<1>(),
+          mx,
+          mv,
+          fx,
+          fv,
+          scene.joint_angle(scene.skeleton().joint_index(sinew::model::LegNames::knee))};
+}
+
+}  // namespace cuda_checks
