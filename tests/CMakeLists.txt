@@ -53,6 +53,10 @@ add_test(NAME "compile-fail: a device policy (Cuda) in a scene"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE ${fail_src} COMMAND_EXPAND_LISTS)
 set_tests_properties("compile-fail: a device policy (Cuda) in a scene" PROPERTIES
   PASS_REGULAR_EXPRESSION "a Scene cannot step on the GPU yet")
+add_test(NAME "compile-fail: a device policy (Cuda) in a tissue's pass"
+  COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_TISSUE_DEVICE ${fail_src} COMMAND_EXPAND_LISTS)
+set_tests_properties("compile-fail: a device policy (Cuda) in a tissue's pass" PROPERTIES
+  PASS_REGULAR_EXPRESSION "its arrays are host memory")
 add_test(NAME "compile-fail: control with the right policies compiles"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} ${fail_src} COMMAND_EXPAND_LISTS)
 

@@ -5,16 +5,7 @@
 using S = double;
 using M = sinew::SpringMuscle<S>;
 
-#if defined(SINEW_FAIL_INTEGRATOR)
-using Bad = sinew::Scene<int, sinew::NoCollision, sinew::Serial, M>;
-#elif defined(SINEW_FAIL_COLLISION)
-using Bad = sinew::Scene<sinew::RK4, float, sinew::Serial, M>;
-#elif defined(SINEW_FAIL_EXECUTION)
-using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, double, M>;
-#elif defined(SINEW_FAIL_TISSUE)
-using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, sinew::Serial>;
-#elif defined(SINEW_FAIL_DEVICE)
-// a policy over device memory (as sinew::Cuda): the scene's host arrays must not reach it
+// a policy over device memory (as sinew::Cuda): host arrays must not reach it
 namespace user {
 struct OnDevice {
   static constexpr bool device_memory = true;
@@ -28,7 +19,25 @@ T reduce(const OnDevice&, sinew::index n, T zero, const F& f) {
   return sinew::reduce(sinew::Serial{}, n, zero, f);
 }
 }  // namespace user
+
+#if defined(SINEW_FAIL_INTEGRATOR)
+using Bad = sinew::Scene<int, sinew::NoCollision, sinew::Serial, M>;
+#elif defined(SINEW_FAIL_COLLISION)
+using Bad = sinew::Scene<sinew::RK4, float, sinew::Serial, M>;
+#elif defined(SINEW_FAIL_EXECUTION)
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, double, M>;
+#elif defined(SINEW_FAIL_TISSUE)
+using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, sinew::Serial>;
+#elif defined(SINEW_FAIL_DEVICE)
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, user::OnDevice, M>;
+#elif defined(SINEW_FAIL_TISSUE_DEVICE)
+// a tissue's own pass handed a device policy
+template <class E>
+void pass(const M& m) {
+  m.accelerations(E{}, 0.0, {}, {}, {}, {});
+}
+template void pass<user::OnDevice>(const M&);
+using Bad = M;
 #else
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, M>;
 #endif

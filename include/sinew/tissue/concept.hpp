@@ -9,10 +9,17 @@
 #include <Eigen/Core>
 
 #include "sinew/core/view.hpp"
+#include "sinew/exec/concept.hpp"
 #include "sinew/exec/serial.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 
 namespace sinew {
+
+namespace detail {
+/// A tissue's arrays are host memory: its passes take host policies only (Serial, OpenMP).
+template <class Exec>
+inline constexpr bool host_policy_v = !runs_on_device_v<Exec>;
+}  // namespace detail
 
 /// Energy terms of a tissue [J] and the power of its active forces [W].
 template <class S>

@@ -175,6 +175,9 @@ class ShapeMatchingSkin {
   /// Fits every element, then gathers each point's goal force.
   template <class Exec>
   void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    static_assert(detail::host_policy_v<Exec>,
+                  "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
+                  "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     // the common counts as constants, so that both loops vectorise
     const kernels::ElementFit<S> fit = fit_kernel(x, v);
     switch (spec_.iterations) {
@@ -256,6 +259,9 @@ class ShapeMatchingSkin {
   /// the minimiser, so a rotation one step old changes the energy only to second order.
   template <class Exec>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
+    static_assert(detail::host_policy_v<Exec>,
+                  "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
+                  "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     const S* m = spec_.mass.data();
     const S* inv = inv_mass_.data();
     TissueEnergy<S> e = reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
