@@ -81,3 +81,23 @@ TEST_CASE("OpenMP: a blocked kernel's pass counts its elements against serial_be
 #endif
   }
 }
+
+TEST_CASE("OpenMP: a team of one thread runs every pass on the calling thread", "[exec]") {
+  // a parallel region with one thread costs its overhead and gives nothing (docs/benchmarks.md)
+  sinew::OpenMP one{0, 1};
+  std::vector<int> in_region(1000, -1);
+  sinew::for_each(one, 1000, [&](sinew::index i) {
+#if defined(_OPENMP)
+    in_region[std::size_t(i)] = omp_in_parallel();
+#else
+    in_region[std::size_t(i)] = 0;
+#endif
+  });
+  CHECK(std::count(in_region.begin(), in_region.end(), 0) == 1000);
+#if defined(_OPENMP)
+  // with two threads and no threshold the same pass runs in a region
+  sinew::OpenMP two{0, 2};
+  sinew::for_each(two, 1000, [&](sinew::index i) { in_region[std::size_t(i)] = omp_in_parallel(); });
+  CHECK(std::count(in_region.begin(), in_region.end(), 1) == 1000);
+#endif
+}

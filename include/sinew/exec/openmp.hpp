@@ -14,10 +14,10 @@
 namespace sinew {
 
 /// Runs kernels in an OpenMP `parallel for` with static scheduling. Passes shorter than
-/// `serial_below` elements run serially: a parallel region costs about 3 us here, more than
-/// such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose index is a
-/// block of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass
-/// counts n x block_size elements. Without OpenMP at compile time it runs serially.
+/// `serial_below` elements, and every pass when the team has one thread, run serially: a parallel region costs about 3
+/// us here, more than such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose index is a block
+/// of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass counts n x block_size
+/// elements. Without OpenMP at compile time it runs serially.
 struct OpenMP {
   /// Passes with fewer elements than this run on the calling thread.
   index serial_below = 16384;
@@ -47,7 +47,8 @@ template <class Kernel>
 inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
   // a local copy keeps the kernel's pointers in registers; iterations are independent
   const Kernel k = kernel;
-  if (n * detail::elements_per_index<Kernel>::value < p.serial_below) {
+  // a short pass, or a team of one, runs here: a parallel region costs more than it gives then
+  if (n * detail::elements_per_index<Kernel>::value < p.serial_below || detail::thread_count(p) == 1) {
     SINEW_SIMD_LOOP
     for (index i = 0; i < n; ++i) k(i);
     return;
@@ -65,7 +66,7 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
 template <class T, class Term>
 inline T reduce(const OpenMP& p, index n, T zero, const Term& term) {
   const index blocks = detail::block_count(n);
-  if (n < p.serial_below || blocks < 2) {
+  if (n < p.serial_below || blocks < 2 || detail::thread_count(p) == 1) {
     T total = zero;
     for (index b = 0; b < blocks; ++b) total = total + detail::block_sum(b, n, zero, term);
     return total;
