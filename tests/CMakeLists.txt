@@ -19,17 +19,18 @@ set(SINEW_TEST_SOURCES
   model/test_polygons.cpp
   model/test_slices_model.cpp
   scene/test_scene.cpp
-  scene/test_stability.cpp
-  cuda/test_emulated.cpp)
+  scene/test_stability.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  if(name STREQUAL "test_emulated")
-    target_sources(${name} PRIVATE cuda/knee_state.cpp)
-  endif()
   target_link_libraries(${name} PRIVATE sinew::sinew sinew_warnings Catch2::Catch2WithMain)
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
+
+# tests/cuda's checks on host memory, wherever the tests run (test_cuda below runs them on a GPU)
+add_executable(test_emulated cuda/test_emulated.cpp cuda/knee_state.cpp)
+target_link_libraries(test_emulated PRIVATE sinew::sinew sinew_warnings Catch2::Catch2WithMain)
+catch_discover_tests(test_emulated TEST_PREFIX "test_emulated: ")
 
 # a wrong policy must be rejected at compile time with the scene's message
 set(fail_src ${CMAKE_CURRENT_SOURCE_DIR}/fail/wrong_policy.cpp)

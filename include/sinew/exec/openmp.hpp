@@ -6,6 +6,7 @@
 
 #include "sinew/core/config.hpp"
 #include "sinew/exec/reduce.hpp"
+#include "sinew/exec/serial.hpp"
 
 #if defined(_OPENMP)
 #include <omp.h>
@@ -45,18 +46,18 @@ inline int thread_count(const OpenMP& p) {
 /// Calls `kernel(i)` for i in [0, n); each i runs exactly once, on some thread.
 template <class Kernel>
 inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
-  // a local copy keeps the kernel's pointers in registers; iterations are independent
-  const Kernel k = kernel;
-  // a short pass, or a team of one, runs here: a parallel region costs more than it gives then
-  if (n * detail::elements_per_index<Kernel>::value < p.serial_below || detail::thread_count(p) == 1) {
-    SINEW_SIMD_LOOP
-    for (index i = 0; i < n; ++i) k(i);
+  // a short pass, or a team of one, runs as Serial's: a parallel region costs more than it gives then
+  const int threads = detail::thread_count(p);
+  if (n * detail::elements_per_index<Kernel>::value < p.serial_below || threads == 1) {
+    for_each(Serial{}, n, kernel);
     return;
   }
+  // a local copy keeps the kernel's pointers in registers; iterations are independent
+  const Kernel k = kernel;
 #if defined(_OPENMP) && !defined(SINEW_NO_SIMD)
-#pragma omp parallel for simd schedule(static) num_threads(detail::thread_count(p))
+#pragma omp parallel for simd schedule(static) num_threads(threads)
 #elif defined(_OPENMP)
-#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
+#pragma omp parallel for schedule(static) num_threads(threads)
 #endif
   for (index i = 0; i < n; ++i) k(i);
 }
@@ -66,14 +67,11 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
 template <class T, class Term>
 inline T reduce(const OpenMP& p, index n, T zero, const Term& term) {
   const index blocks = detail::block_count(n);
-  if (n < p.serial_below || blocks < 2 || detail::thread_count(p) == 1) {
-    T total = zero;
-    for (index b = 0; b < blocks; ++b) total = total + detail::block_sum(b, n, zero, term);
-    return total;
-  }
+  const int threads = detail::thread_count(p);
+  if (n < p.serial_below || blocks < 2 || threads == 1) return reduce(Serial{}, n, zero, term);
   std::vector<T> partial(static_cast<std::size_t>(blocks), zero);
 #if defined(_OPENMP)
-#pragma omp parallel for schedule(static) num_threads(detail::thread_count(p))
+#pragma omp parallel for schedule(static) num_threads(threads)
 #endif
   for (index b = 0; b < blocks; ++b) partial[static_cast<std::size_t>(b)] = detail::block_sum(b, n, zero, term);
   T total = zero;

@@ -15,12 +15,6 @@
 
 namespace sinew {
 
-namespace detail {
-/// A tissue's arrays are host memory: its passes take host policies only (Serial, OpenMP).
-template <class Exec>
-inline constexpr bool host_policy_v = !runs_on_device_v<Exec>;
-}  // namespace detail
-
 /// Energy terms of a tissue [J] and the power of its active forces [W].
 template <class S>
 struct TissueEnergy {

@@ -175,7 +175,7 @@ class ShapeMatchingSkin {
   /// Fits every element, then gathers each point's goal force.
   template <class Exec>
   void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    static_assert(detail::host_policy_v<Exec>,
+    static_assert(!runs_on_device_v<Exec>,
                   "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
                   "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     // the common counts as constants, so that both loops vectorise
@@ -259,7 +259,7 @@ class ShapeMatchingSkin {
   /// the minimiser, so a rotation one step old changes the energy only to second order.
   template <class Exec>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    static_assert(detail::host_policy_v<Exec>,
+    static_assert(!runs_on_device_v<Exec>,
                   "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
                   "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     const S* m = spec_.mass.data();

@@ -221,7 +221,7 @@ class SpringMuscle {
   /// Accelerations of every point: the spring-chain gather plus gravity.
   template <class Exec>
   void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    static_assert(detail::host_policy_v<Exec>,
+    static_assert(!runs_on_device_v<Exec>,
                   "sinew::SpringMuscle: its arrays are host memory, so its passes cannot take a device policy (Cuda); "
                   "copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     // interior points in blocks (each spring computed once), then the two chain ends
@@ -269,7 +269,7 @@ class SpringMuscle {
   /// Kinetic, elastic (passive springs) and gravitational energy, and the active power.
   template <class Exec>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    static_assert(detail::host_policy_v<Exec>,
+    static_assert(!runs_on_device_v<Exec>,
                   "sinew::SpringMuscle: its arrays are host memory, so its passes cannot take a device policy (Cuda); "
                   "copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
     const S* mass = mass_.data();
