@@ -17,7 +17,7 @@ def main(paths):
         ctx = data["context"]
         print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, {ctx.get('date')})\n")
         rows = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
-        counters = sorted({k for b in rows for k in b if k in ("ns_per_elem", "GBps", "x_realtime")})
+        counters = sorted({k for b in rows for k in b if k in ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel")})
 
         def args(b):
             return b["run_name"].replace("/real_time", "").split("/")[1:]

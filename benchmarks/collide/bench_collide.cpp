@@ -61,7 +61,7 @@ void BM_CollisionPass(benchmark::State& state) {
   Bundle b = bundle(int(state.range(0)));
   sinew::SceneOptions<S> o;
   o.gravity.setZero();
-  BundleScene scene(sinew::Skeleton<S>{}, o, b.muscles, b.fat, {}, {}, sinew::OpenMP{0, int(state.range(1))});
+  BundleScene scene(sinew::Skeleton<S>{}, o, b.muscles, b.fat, {}, {}, sinew::OpenMP{0, int(state.range(1)), 0});
   const Rule rule{};
   // a resolved start, then 1 mm steps (a fat point at 5 m/s over 0.2 ms)
   typename sinew::detail::collision_state<Rule, S>::type st;
@@ -105,7 +105,8 @@ void BM_KneeFlexion(benchmark::State& state) {
   const S duration = 3.0;
   sinew::OpenMP exec;
   exec.threads = int(state.range(0));
-  exec.serial_below = state.range(0) > 1 ? 1024 : exec.serial_below;
+  // two threads: every pass in parallel (the scene's own decision would run the knee on one)
+  if (state.range(0) > 1) exec.scene_serial_below_ns = 0;
   for (auto _ : state) {
     state.PauseTiming();
     sinew::SceneOptions<S> o;

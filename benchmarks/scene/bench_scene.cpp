@@ -1,6 +1,7 @@
 // A muscle-only scene (no skin, no collision, no joints) against a hand-written loop that does
 // the same work: the spring-chain accelerations and a symplectic Euler update. What the scene
-// leaves out must cost nothing. Also the knee scene in simulated seconds per wall second.
+// leaves out must cost nothing. Scaling of a muscle and a skin scene over size and threads, and
+// the knee scene in simulated seconds per wall second.
 #include <sinew/sinew.hpp>
 
 #include "../support.hpp"
@@ -36,22 +37,39 @@ void BM_MuscleScene(benchmark::State& state) {
   sinew::bench::per_element(state, double(scene.tissue<0>().point_count()));
 }
 
-/// The same scene with the OpenMP policy on state.range(1) threads: scaling from 1k to 1M points.
-/// Bytes per point per step: the spring pass reads x, v (48) and writes a (24), the update reads
-/// a, v, x and writes v, x (72): 144 bytes.
-void BM_MuscleSceneOpenMP(benchmark::State& state) {
+/// A scene of one tissue with the OpenMP policy: scaling from 1k to 1M points, on state.range(2)
+/// threads. state.range(1) = 0 keeps the scene's own decision (OpenMP::scene_serial_below_ns: a scene
+/// whose estimated work is below it runs every pass on one thread), 1 makes every pass parallel
+/// (threshold 0). "work_us" is the scene's estimated work per force evaluation, "parallel" 1 where
+/// its passes run on more than one thread.
+template <class Tissue>
+void scene_openmp(benchmark::State& state, Tissue tissue, double bytes_per_point) {
   sinew::SceneOptions<S> o;
   o.dt = 1e-4;
   o.check_interval = 0;
   sinew::OpenMP exec;
-  exec.threads = int(state.range(1));
-  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::SpringMuscle<S>> scene(
-      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>(chains(int(state.range(0)))), sinew::SemiImplicitEuler{},
-      sinew::NoCollision{}, exec);
+  exec.threads = int(state.range(2));
+  if (state.range(1) == 1) exec.scene_serial_below_ns = 0;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, Tissue> scene(
+      sinew::Skeleton<S>{}, o, std::move(tissue), sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);
   for (auto _ : state) scene.step();
-  const double points = double(scene.tissue<0>().point_count());
+  const double points = double(scene.template tissue<0>().point_count());
   sinew::bench::per_element(state, points);
-  sinew::bench::bandwidth(state, 144.0 * points);
+  if (bytes_per_point > 0) sinew::bench::bandwidth(state, bytes_per_point * points);
+  state.counters["work_us"] = scene.estimated_work_ns() * 1e-3;
+  state.counters["parallel"] = scene.execution().threads != 1 ? 1 : 0;
+}
+
+/// The muscle scene: state.range(0) chains of 17 points. Bytes per point per step: the spring pass
+/// reads x, v (48) and writes a (24), the update reads a, v, x and writes v, x (72): 144 bytes.
+void BM_MuscleSceneOpenMP(benchmark::State& state) {
+  scene_openmp(state, sinew::SpringMuscle<S>(chains(int(state.range(0)))), 144.0);
+}
+
+/// A skin scene: a free n x n x n box lattice (n = state.range(0)) of shape-matching elements.
+void BM_SkinSceneOpenMP(benchmark::State& state) {
+  const int n = int(state.range(0));
+  scene_openmp(state, sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, 0.01, 100, 0.1, 0.001)), 0.0);
 }
 
 /// The same work written by hand over the same arrays: gather, constrain, update.
@@ -100,8 +118,14 @@ void BM_KneeScene(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_MuscleScene)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
-// 17 points a chain: 59 chains ~ 1k points, 61681 ~ 1M
-BENCHMARK(BM_MuscleSceneOpenMP)->ArgsProduct({{59, 941, 15060, 61681}, {1, 2}})->UseRealTime();
+// 17 points a chain: 59 chains ~ 1k points, 61681 ~ 1M; one thread, two by the scene's decision,
+// two with every pass parallel
+// (arguments: size, every pass parallel, threads)
+BENCHMARK(BM_MuscleSceneOpenMP)->ArgsProduct({{59, 235, 941, 3765, 15060, 61681}, {0}, {1, 2}})->UseRealTime();
+BENCHMARK(BM_MuscleSceneOpenMP)->ArgsProduct({{59, 235, 941, 3765, 15060, 61681}, {1}, {2}})->UseRealTime();
+// 512 to 100k points
+BENCHMARK(BM_SkinSceneOpenMP)->ArgsProduct({{8, 10, 12, 14, 22, 47}, {0}, {1, 2}})->UseRealTime();
+BENCHMARK(BM_SkinSceneOpenMP)->ArgsProduct({{8, 10, 12, 14, 22, 47}, {1}, {2}})->UseRealTime();
 SINEW_BENCH_STREAM_PROBE();
 BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();

@@ -214,7 +214,9 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
   options.check_interval = 10;  // energy and NaN checks every 10 steps
   sinew::OpenMP exec;
   exec.threads = args.threads;
-  if (args.threads > 1) exec.serial_below = 1024;  // the knee's passes are a few thousand points
+  // threads asked for: every pass in parallel (by its own estimate the knee is small enough to run on one thread;
+  // docs/benchmarks.md, "Scaling")
+  if (args.threads > 1) exec.scene_serial_below_ns = 0;
   Scene scene(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
 
   out.suggested_dt = sinew::suggest_dt(scene);

@@ -101,3 +101,67 @@ TEST_CASE("OpenMP: a team of one thread runs every pass on the calling thread", 
   CHECK(std::count(in_region.begin(), in_region.end(), 1) == 1000);
 #endif
 }
+
+TEST_CASE("OpenMP: step_policy runs a light scene on one thread and a heavy one wholly in parallel", "[exec]") {
+  sinew::OpenMP p;
+  p.threads = 2;
+  p.scene_serial_below_ns = 50000;
+  const sinew::OpenMP light = sinew::step_policy(p, 49999.0);
+  CHECK(light.threads == 1);
+  CHECK(light.serial_below == p.serial_below);
+  const sinew::OpenMP heavy = sinew::step_policy(p, 50000.0);
+  CHECK(heavy.threads == 2);
+  CHECK(heavy.serial_below == 1024);
+  // the threshold 0 makes every scene parallel; a lower per-pass threshold is kept
+  p.scene_serial_below_ns = 0;
+  p.serial_below = 0;
+  CHECK(sinew::step_policy(p, 0.0).serial_below == 0);
+  // a policy without step_policy is kept as it is
+  STATIC_REQUIRE(sinew::detail::has_step_policy<sinew::OpenMP>::value);
+  STATIC_REQUIRE_FALSE(sinew::detail::has_step_policy<sinew::Serial>::value);
+  CHECK(sinew::detail::step_policy_for(p, 1e9).threads == 2);
+}
+
+TEST_CASE("OpenMP: a pass over a laid-out flat state gives each thread the values of its points", "[exec]") {
+  // two tissues of 40 000 and 30 001 points, then 7 joint values; passes of the tissues' points
+  // and of the flat state on two threads, every pass parallel
+  const sinew::index points[2] = {40000, 30001};
+  const sinew::index size = 3 * (points[0] + points[1]) + 7;
+  sinew::OpenMP two{0, 2};
+  two.layout = sinew::FlatLayout{points, 2, size};
+  std::vector<int> flat(std::size_t(size), -1), visits(std::size_t(size), 0);
+  int* f = flat.data();
+  int* v = visits.data();
+  sinew::for_each(two, size, [=](sinew::index i) {
+#if defined(_OPENMP)
+    f[i] = omp_get_thread_num();
+#else
+    f[i] = 0;
+#endif
+    v[i] += 1;
+  });
+  CHECK(std::count(visits.begin(), visits.end(), 1) == size);
+  sinew::index start = 0;
+  for (const sinew::index m : points) {
+    // a pass over this tissue's points (its length is not the layout's: an even split)
+    std::vector<int> by_point(std::size_t(m), -1);
+    int* b = by_point.data();
+    sinew::for_each(two, m, [=](sinew::index p) {
+#if defined(_OPENMP)
+      b[p] = omp_get_thread_num();
+#else
+      b[p] = 0;
+#endif
+    });
+    sinew::index mismatched = 0;
+    for (sinew::index p = 0; p < m; ++p)
+      for (sinew::index c = 0; c < 3; ++c)
+        mismatched += flat[std::size_t(start + c * m + p)] != by_point[std::size_t(p)];
+    CHECK(mismatched == 0);
+#if defined(_OPENMP)
+    // both threads took part
+    CHECK(std::count(by_point.begin(), by_point.end(), 1) == m - m / 2);
+#endif
+    start += 3 * m;
+  }
+}

@@ -94,7 +94,7 @@ TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tis
     sinew::SceneOptions<S> o;
     o.dt = 2e-4;
     sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
-        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads});
+        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads, 0});
     auto s = scene.state();
     for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= 1.0 + 0.1 * std::sin(double(i));
     for (int k = 0; k < 100; ++k) scene.step();
@@ -110,6 +110,16 @@ TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that name
   SECTION("a point out of range") {
     spec.elements[2][5] = 999;
     CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 2 names point 999"));
+  }
+  SECTION("a point attached to a bone that does not exist, or twice") {
+    const sinew::Skeleton<S> world;  // bone 0 only
+    spec.attached = {{0, 4}, {1, 5}};
+    sinew::ShapeMatchingSkin<S> one_bone(spec);
+    CHECK_THROWS_WITH(one_bone.bind(world), Catch::Contains("point 5 attached to bone 1"));
+    // attachments move in a parallel pass: a point written from two entries would race
+    spec.attached = {{0, 4}, {0, 7}, {0, 4}};
+    sinew::ShapeMatchingSkin<S> twice(spec);
+    CHECK_THROWS_WITH(twice.bind(world), Catch::Contains("point 4 is attached twice"));
   }
   SECTION("stiffness <= 0") {
     spec.stiffness[1] = 0;

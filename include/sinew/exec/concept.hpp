@@ -31,6 +31,42 @@ struct has_reduce<E, std::void_t<decltype(reduce(std::declval<const E&>(), index
 
 }  // namespace detail
 
+/// How a scene's flat state is laid out, for passes over all of it: `tissues` runs of `3 * points[k]` values
+/// (x, y and z blocks of tissue k's points), one after the other from 0, then the rest up to `size` (the joints).
+/// Set by the Scene for its integrator's passes in a policy with a `layout` member of this type (OpenMP); a
+/// default one (size 0) lays out nothing.
+struct FlatLayout {
+  const index* points = nullptr;
+  index tissues = 0;
+  index size = 0;
+};
+
+namespace detail {
+template <class E, class = void>
+struct has_flat_layout : std::false_type {};
+template <class E>
+struct has_flat_layout<E, std::enable_if_t<std::is_same_v<decltype(E::layout), FlatLayout>>> : std::true_type {};
+
+template <class E, class = void>
+struct has_step_policy : std::false_type {};
+template <class E>
+struct has_step_policy<E, std::void_t<decltype(step_policy(std::declval<const E&>(), 0.0))>> : std::true_type {};
+
+/// The policy a Scene of the given work per force evaluation [ns on one thread] steps with: the policy's own
+/// `step_policy(e, work_ns)` where it offers one (OpenMP), else the policy unchanged.
+template <class E>
+E step_policy_for(const E& e, double work_ns) {
+  if constexpr (has_step_policy<E>::value) {
+    static_assert(std::is_same_v<decltype(step_policy(e, work_ns)), E>,
+                  "sinew: step_policy(e, work_ns) must return the policy's own type");
+    return step_policy(e, work_ns);
+  } else {
+    (void)work_ns;
+    return e;
+  }
+}
+}  // namespace detail
+
 /// True for a policy whose kernels see device memory only (Cuda): it says so with
 /// `static constexpr bool device_memory = true`.
 template <class E, class = void>

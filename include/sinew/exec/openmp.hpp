@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sinew/core/config.hpp"
+#include "sinew/exec/concept.hpp"
 #include "sinew/exec/reduce.hpp"
 #include "sinew/exec/serial.hpp"
 
@@ -14,16 +15,30 @@
 
 namespace sinew {
 
-/// Runs kernels in an OpenMP `parallel for` with static scheduling. Passes shorter than
-/// `serial_below` elements, and every pass when the team has one thread, run serially: a parallel region costs about 3
-/// us here, more than such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose index is a block
-/// of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass counts n x block_size
-/// elements. Without OpenMP at compile time it runs serially.
+/// Runs kernels in an OpenMP parallel region, each thread on one contiguous share of the indices. Passes
+/// shorter than `serial_below` elements, and every pass when the team has one thread, run serially: a parallel region
+/// costs about 3 us here, more than such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose
+/// index is a block of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass counts
+/// n x block_size elements. Without OpenMP at compile time it runs serially.
+///
+/// Thread t of T takes [n t / T, n (t + 1) / T) of a pass of n indices. A pass of exactly `layout.size` indices
+/// (an integrator's pass over a scene's flat state) is split block by block instead: thread t takes the same share
+/// of each x, y and z block of a tissue as a pass over that tissue's points gives it, so that the values a thread
+/// writes in one pass are those it reads in the next, in its own cache (docs/benchmarks.md, "Scaling").
+///
+/// A Scene decides once for all its passes (step_policy below): passes over the same arrays that switch
+/// between one thread and two move the arrays between the cores' caches every step.
 struct OpenMP {
   /// Passes with fewer elements than this run on the calling thread.
   index serial_below = 16384;
   /// Threads per parallel region; 0 takes OpenMP's default.
   int threads = 0;
+  /// A Scene whose estimated work per force evaluation on one thread is below this [ns] runs every pass of its step
+  /// on the calling thread; a larger one runs every pass in parallel. 0 makes every scene parallel. The default is
+  /// the crossover measured here for muscle and for skin scenes (docs/benchmarks.md, "Scaling").
+  double scene_serial_below_ns = 50000;
+  /// The flat state that a pass of `layout.size` indices runs over (set by the Scene).
+  FlatLayout layout = {};
 };
 
 namespace detail {
@@ -41,6 +56,31 @@ inline int thread_count(const OpenMP& p) {
   return 1;
 #endif
 }
+
+/// Thread t's share [begin, end) of n indices split over T threads.
+inline index share_begin(index n, int t, int T) { return n * index(t) / index(T); }
+
+/// Runs k(i) for i in [begin, end) on the calling thread.
+template <class Kernel>
+inline void run_range(const Kernel& k, index begin, index end) {
+  SINEW_SIMD_LOOP
+  for (index i = begin; i < end; ++i) k(i);
+}
+
+/// Thread t's part of a pass over the flat state `l`: its share of each tissue's x, y and z blocks, then its share
+/// of the rest.
+template <class Kernel>
+inline void run_layout_share(const Kernel& k, const FlatLayout& l, int t, int T) {
+  index start = 0;
+  for (index j = 0; j < l.tissues; ++j) {
+    const index m = l.points[j];
+    const index b = share_begin(m, t, T), e = share_begin(m, t + 1, T);
+    for (index c = 0; c < 3; ++c) run_range(k, start + c * m + b, start + c * m + e);
+    start += 3 * m;
+  }
+  const index rest = l.size - start;
+  run_range(k, start + share_begin(rest, t, T), start + share_begin(rest, t + 1, T));
+}
 }  // namespace detail
 
 /// Calls `kernel(i)` for i in [0, n); each i runs exactly once, on some thread.
@@ -54,12 +94,33 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
   }
   // a local copy keeps the kernel's pointers in registers; iterations are independent
   const Kernel k = kernel;
-#if defined(_OPENMP) && !defined(SINEW_NO_SIMD)
-#pragma omp parallel for simd schedule(static) num_threads(threads)
-#elif defined(_OPENMP)
-#pragma omp parallel for schedule(static) num_threads(threads)
+  const bool by_layout = p.layout.size > 0 && p.layout.size == n;
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), team = omp_get_num_threads();
+#else
+  {
+    const int t = 0, team = 1;
 #endif
-  for (index i = 0; i < n; ++i) k(i);
+    if (by_layout)
+      detail::run_layout_share(k, p.layout, t, team);
+    else
+      detail::run_range(k, detail::share_begin(n, t, team), detail::share_begin(n, t + 1, team));
+  }
+}
+
+/// The policy a Scene steps with, given its estimated work per force evaluation on one thread [ns]: below
+/// `scene_serial_below_ns` a team of one (every pass on the calling thread); otherwise every pass of 1024 elements or
+/// more in parallel (or the policy's own lower `serial_below`), so that each thread keeps the same part of the arrays
+/// from pass to pass. Shorter passes (a few muscles' attached ends) touch too few cache lines to matter.
+inline OpenMP step_policy(const OpenMP& p, double work_ns) {
+  OpenMP s = p;
+  if (work_ns < p.scene_serial_below_ns)
+    s.threads = 1;
+  else
+    s.serial_below = p.serial_below < 1024 ? p.serial_below : 1024;
+  return s;
 }
 
 /// Sums `term(i)` over [0, n) block by block; the blocks are summed in order, so the result is

@@ -69,6 +69,15 @@ struct has_after_step<
                                                           std::declval<Points<const typename T::scalar>>()))>>
     : std::true_type {};
 
+template <class T, class E, class = void>
+struct has_exec_constrain : std::false_type {};
+template <class T, class E>
+struct has_exec_constrain<T, E,
+                          std::void_t<decltype(std::declval<const T&>().constrain(
+                              std::declval<const E&>(), std::declval<const Pose<typename T::scalar>*>(),
+                              std::declval<Points<typename T::scalar>>(), std::declval<Points<typename T::scalar>>()))>>
+    : std::true_type {};
+
 template <class T, class = void>
 struct has_energy_scale : std::false_type {};
 template <class T>
@@ -128,10 +137,13 @@ class BasicScene {
     index off = 0;
     for_each_tissue([&](auto& t, std::size_t i) {
       offset_[i] = off;
+      point_counts_[i] = t.point_count();
       off += 3 * t.point_count();
     });
     joint_offset_ = off;
     n_ = off + skeleton_.dof_count();
+    // one decision for every pass of the step (OpenMP: all serial or all parallel, by the work)
+    if constexpr (detail::has_step_policy<Exec>::value) exec_ = detail::step_policy_for(exec_, estimated_work_ns());
     q_.assign(static_cast<std::size_t>(n_), S(0));
     v_.assign(static_cast<std::size_t>(n_), S(0));
     scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * n_), S(0));
@@ -161,7 +173,13 @@ class BasicScene {
   /// Sets every attached point from the bones' poses at state s.
   void constrain(StateView<S> s) {
     skeleton_.forward(s.q + joint_offset_, s.v + joint_offset_, poses_.data());
-    for_each_tissue([&](auto& t, std::size_t i) { t.constrain(poses_.data(), points(s.q, i), points(s.v, i)); });
+    for_each_tissue([&](auto& t, std::size_t i) {
+      // under the scene's policy where the tissue takes one (its passes then split as the others do)
+      if constexpr (detail::has_exec_constrain<std::decay_t<decltype(t)>, Exec>::value)
+        t.constrain(exec_, poses_.data(), points(s.q, i), points(s.v, i));
+      else
+        t.constrain(poses_.data(), points(s.q, i), points(s.v, i));
+    });
   }
 
   /// Accelerations a of every degree of freedom at state s and time t.
@@ -188,7 +206,7 @@ class BasicScene {
   /// or its energy rose beyond the bound.
   void step() {
     if constexpr (collision_stateful) collision_.begin_step(*this, collision_state_);
-    integrator_.step(*this, exec_, time_, options_.dt,
+    integrator_.step(*this, integrator_exec(), time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
     // derived geometry (muscle surfaces) follows the new state, then the collision rule
     if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) {
@@ -247,8 +265,16 @@ class BasicScene {
   const std::vector<Pose<S>>& current_poses() const { return current_poses_; }
 
   const Skeleton<S>& skeleton() const { return skeleton_; }
-  /// The execution policy the scene runs its kernels with (also for collision rules).
+  /// The execution policy the scene runs its kernels with (also for collision rules): the one it was given, after
+  /// its decision for the whole step (`step_policy`; for OpenMP, every pass serial or every pass parallel).
   const Exec& execution() const { return exec_; }
+  /// Nanoseconds of one thread that one force evaluation takes, as estimated for that decision: each tissue's
+  /// work (`work_ns()`, or 1.5 ns a point) and 0.25 ns for each value of the state that an update pass touches.
+  double estimated_work_ns() const {
+    double w = 0.25 * double(n_);
+    for_each_tissue([&](const auto& t, std::size_t) { w += detail::tissue_work_ns(t); });
+    return w;
+  }
   /// What a stateful collision rule keeps between steps (its contacts; see FullCollision).
   const typename detail::collision_state<Collision, S>::type& collision_state() const { return collision_state_; }
   template <std::size_t I>
@@ -346,6 +372,18 @@ class BasicScene {
       if (k == i) count = t.point_count();
     });
     return points_in_blocks(base + offset_[i], count);
+  }
+
+  /// The policy the integrator's passes run with: for a policy with a FlatLayout (OpenMP), the flat state's
+  /// layout, so that each thread updates the values of the points that the tissue passes gave it.
+  Exec integrator_exec() const {
+    if constexpr (detail::has_flat_layout<Exec>::value) {
+      Exec e = exec_;
+      e.layout = FlatLayout{point_counts_.data(), index(sizeof...(Tissues)), n_};
+      return e;
+    } else {
+      return exec_;
+    }
   }
 
   const S* joints_q() const { return q_.data() + joint_offset_; }
@@ -457,6 +495,7 @@ class BasicScene {
   std::vector<S> q_, v_, scratch_;
   std::vector<S*> scratch_ptr_;
   std::array<index, sizeof...(Tissues) + 1> offset_{};
+  std::array<index, sizeof...(Tissues)> point_counts_{};
   index joint_offset_ = 0, n_ = 0;
   std::vector<Pose<S>> poses_, current_poses_;
   std::vector<S> tau_;

@@ -16,6 +16,7 @@
 #include "sinew/geometry/closest.hpp"
 #include "sinew/kernels/shape_matching.hpp"
 #include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/attachments.hpp"
 #include "sinew/tissue/concept.hpp"
 
 namespace sinew {
@@ -157,6 +158,9 @@ class ShapeMatchingSkin {
       detail::require(p >= 0 && p < point_count(),
                       "skin '" + spec_.name + "': attached point " + std::to_string(p) + " does not exist");
     }
+    BoneAttachments<S> check;
+    for (const auto& [bone, p] : spec_.attached) check.add(p, bone, vec3::Zero());
+    check.require_distinct(point_count(), "skin '" + spec_.name + "'");
   }
 
   /// Rest positions, zero velocities; attached points take their bone-local position here.
@@ -165,9 +169,14 @@ class ShapeMatchingSkin {
       x.set(i, spec_.points[static_cast<std::size_t>(i)]);
       v.set(i, vec3::Zero());
     }
-    local_.clear();
-    for (const auto& [bone, p] : spec_.attached) {
-      local_.push_back(poses[bone].R.transpose() * (spec_.points[static_cast<std::size_t>(p)] - poses[bone].origin));
+    // the attachments in point order, so that a pass over them splits like the point passes
+    std::vector<std::pair<index, index>> by_point;
+    for (const auto& [bone, p] : spec_.attached) by_point.push_back({p, bone});
+    std::sort(by_point.begin(), by_point.end());
+    attached_.clear();
+    for (const auto& [p, bone] : by_point) {
+      attached_.add(p, bone,
+                    poses[bone].R.transpose() * (spec_.points[static_cast<std::size_t>(p)] - poses[bone].origin));
       inv_mass_[static_cast<std::size_t>(p)] = S(0);
     }
   }
@@ -240,15 +249,13 @@ class ShapeMatchingSkin {
     return best;
   }
 
-  /// Moves the attached points with their bones.
-  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const {
-    for (std::size_t j = 0; j < spec_.attached.size(); ++j) {
-      const auto& [bone, p] = spec_.attached[j];
-      const vec3 w = poses[bone].point(local_[j]);
-      x.set(p, w);
-      v.set(p, poses[bone].point_velocity(w));
-    }
+  /// Moves the attached points with their bones, in one pass under exec.
+  template <class Exec>
+  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    attached_.apply(exec, poses, x, v);
   }
+  /// The same on the calling thread.
+  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const { constrain(Serial{}, poses, x, v); }
 
   /// The skin does not push on the skeleton (its attachments are kinematic).
   template <class Sink>
@@ -290,6 +297,11 @@ class ShapeMatchingSkin {
     });
     return e;
   }
+
+  /// Nanoseconds of one thread per force evaluation: 35 ns a point, the fit and the gather measured in cache here
+  /// (bench_tissue, 33-41 ns a point at 1k-10k points; docs/benchmarks.md). A Scene sums it to choose serial or
+  /// parallel passes.
+  double work_ns() const { return 35.0 * double(point_count()); }
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
   S energy_scale() const {
@@ -346,7 +358,7 @@ class ShapeMatchingSkin {
   // per slot: the pull of the last fit, with one zero slot at the end for padding
   mutable std::vector<S> px_, py_, pz_;
   std::vector<S> inv_mass_, rest_volume_;
-  std::vector<vec3> local_;
+  BoneAttachments<S> attached_;
 };
 
 }  // namespace sinew

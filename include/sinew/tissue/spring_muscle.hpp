@@ -16,6 +16,7 @@
 #include "sinew/core/view.hpp"
 #include "sinew/kernels/spring.hpp"
 #include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/attachments.hpp"
 #include "sinew/tissue/concept.hpp"
 #include "sinew/tissue/muscle_surface.hpp"
 
@@ -166,10 +167,15 @@ class SpringMuscle {
                             ", but the skeleton has bones 0.." + std::to_string(sk.bone_count() - 1));
     // only attachments on bones that can move put torques on joints
     torque_ends_.clear();
+    ends_.clear();
     for (index m = 0; m < muscle_count(); ++m) {
       const MuscleSpec<S>& spec = muscle(m);
       if (spec.origin.bone >= 0 && sk.moves(spec.origin.bone)) torque_ends_.push_back({m, true});
       if (spec.insertion.bone >= 0 && sk.moves(spec.insertion.bone)) torque_ends_.push_back({m, false});
+      // the attached ends, in point order
+      if (spec.origin.bone >= 0) ends_.add(first_point(m), spec.origin.bone, spec.origin.local);
+      if (spec.insertion.bone >= 0)
+        ends_.add(first_point(m) + spec.segments, spec.insertion.bone, spec.insertion.local);
     }
     bound_ = true;
   }
@@ -237,20 +243,15 @@ class SpringMuscle {
             a.x, a.y, a.z, g(0), g(1), g(2), n_};
   }
 
-  /// Moves each attached end with its bone: position and velocity from the bone's pose.
-  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const {
-    for (index m = 0; m < muscle_count(); ++m) {
-      const MuscleSpec<S>& spec = muscle(m);
-      const index f = first_point(m);
-      for (const auto& [at, p] : {std::pair{&spec.origin, f}, std::pair{&spec.insertion, f + spec.segments}}) {
-        if (at->bone < 0) continue;
-        const Pose<S>& pose = poses[at->bone];
-        const vec3 w = pose.point(at->local);
-        x.set(p, w);
-        v.set(p, pose.point_velocity(w));
-      }
-    }
+  /// Moves each attached end with its bone: position and velocity from the bone's pose, in one
+  /// pass under exec (the ends in point order, so each thread writes about the points its other
+  /// passes write).
+  template <class Exec>
+  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    ends_.apply(exec, poses, x, v);
   }
+  /// The same on the calling thread.
+  void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const { constrain(Serial{}, poses, x, v); }
 
   /// Calls sink(bone, world point, force) with the force each attached end exerts on its bone,
   /// for the ends on bones that can move (found by bind()).
@@ -292,6 +293,10 @@ class SpringMuscle {
       return e;
     });
   }
+
+  /// Nanoseconds of one thread per force evaluation: 1.5 ns a point, the spring pass measured in cache here
+  /// (bench_exec, docs/benchmarks.md). A Scene sums it to choose serial or parallel passes.
+  double work_ns() const { return 1.5 * double(n_); }
 
   /// A bound on the energy that the tissue's forces and gravity can put in: sum of F_max times
   /// rest length over the muscles [J] (docs/model.md, "Instability").
@@ -382,6 +387,7 @@ class SpringMuscle {
 
   std::vector<MuscleSpec<S>> specs_;
   std::vector<index> first_;
+  BoneAttachments<S> ends_;
   index n_ = 0;
   bool bound_ = false;
   // per spring (n - 1): stiffness, rest length, rest length less contraction, damper, active tension
