@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -216,24 +217,23 @@ class BasicScene {
           t.after_step(current_poses_.data(), points(static_cast<const S*>(q_.data()), i));
       });
     }
+    const bool checked = options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0;
+    std::optional<SceneEnergy<S>> after;  // the energy after the rule, where the step is checked
     if constexpr (Collision::active) {
       // the rule moves points: what it changes in the energy is work done on the scene,
       // measured on the checked steps (on the others it counts towards the tolerance)
-      if (options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0) {
+      if (checked) {
         const S before = energy().total();
         resolve_collisions();
-        const SceneEnergy<S> after = energy();
-        constraint_work_ += after.total() - before;
-        time_ += options_.dt;
-        ++steps_;
-        check(after);
-        return;
+        after = energy();
+        constraint_work_ += after->total() - before;
+      } else {
+        resolve_collisions();
       }
-      resolve_collisions();
     }
     time_ += options_.dt;
     ++steps_;
-    if (options_.check_interval > 0 && steps_ % options_.check_interval == 0) check(energy());
+    if (checked) check(after ? *after : energy());
   }
 
   /// Steps until `duration` more seconds have passed (rounded to whole steps).
