@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -22,6 +23,12 @@ using sinew::index;
 
 template <class S>
 constexpr S eps = std::numeric_limits<S>::epsilon();
+
+/// A host copy of the n values at p (a kernel's array), to upload.
+template <class T>
+std::vector<std::remove_const_t<T>> host_copy(T* p, std::size_t n) {
+  return std::vector<std::remove_const_t<T>>(p, p + n);
+}
 
 /// Largest |a_i - b_i| / (tol * scale_i) over i; <= 1 passes. Reports the worst entry.
 template <class S>
@@ -185,10 +192,10 @@ template <class Device, class S>
 void compare_chain(const Device& dev, sinew::kernels::SpringChainAccel<S> host, const std::string& what) {
   const index n = host.n;
   const auto np = std::size_t(n), ns = std::size_t(n - 1);
-  auto copy = [](const S* p, std::size_t m) { return std::vector<S>(p, p + m); };
-  const std::vector<S> x = copy(host.x, np), y = copy(host.y, np), z = copy(host.z, np), vx = copy(host.vx, np),
-                       vy = copy(host.vy, np), vz = copy(host.vz, np), k = copy(host.k, ns),
-                       rest = copy(host.rest_eff, ns), damp = copy(host.damping, ns), inv = copy(host.inv_mass, np);
+  const std::vector<S> x = host_copy(host.x, np), y = host_copy(host.y, np), z = host_copy(host.z, np),
+                       vx = host_copy(host.vx, np), vy = host_copy(host.vy, np), vz = host_copy(host.vz, np),
+                       k = host_copy(host.k, ns), rest = host_copy(host.rest_eff, ns),
+                       damp = host_copy(host.damping, ns), inv = host_copy(host.inv_mass, np);
   // the CPU loop
   std::vector<S> ax(np), ay(np), az(np);
   host.ax = ax.data(), host.ay = ay.data(), host.az = az.data();
@@ -310,26 +317,22 @@ void compare_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, co
   const sinew::kernels::PointGoalAccel<S> gather =
       skin.goal_kernel(hx, hv, sinew::points_in_blocks<S>(ax.data(), np), g);
   const std::size_t slots = std::size_t(8 * ne), pulls = slots + 1;
-  auto copy = [](const auto* p, std::size_t n) {
-    using T = std::remove_const_t<std::remove_pointer_t<decltype(p)>>;
-    return std::vector<T>(p, p + n);
-  };
   auto dx = Device::upload(x), dv = Device::upload(vel);
-  auto verts = Device::upload(copy(fit.verts, slots));
-  auto rx = Device::upload(copy(fit.rx, slots)), ry = Device::upload(copy(fit.ry, slots)),
-       rz = Device::upload(copy(fit.rz, slots)), k = Device::upload(copy(fit.k, std::size_t(ne))),
-       d = Device::upload(copy(fit.damping, std::size_t(ne))), qw = Device::upload(copy(fit.qw, std::size_t(ne))),
-       qx = Device::upload(copy(fit.qx, std::size_t(ne))), qy = Device::upload(copy(fit.qy, std::size_t(ne))),
-       qz = Device::upload(copy(fit.qz, std::size_t(ne))), cx = Device::upload(copy(fit.cx, std::size_t(ne))),
-       cy = Device::upload(copy(fit.cy, std::size_t(ne))), cz = Device::upload(copy(fit.cz, std::size_t(ne))),
-       px = Device::upload(copy(fit.pull_x, pulls)), py = Device::upload(copy(fit.pull_y, pulls)),
-       pz = Device::upload(copy(fit.pull_z, pulls));
+  auto verts = Device::upload(host_copy(fit.verts, slots));
+  auto rx = Device::upload(host_copy(fit.rx, slots)), ry = Device::upload(host_copy(fit.ry, slots)),
+       rz = Device::upload(host_copy(fit.rz, slots)), k = Device::upload(host_copy(fit.k, std::size_t(ne))),
+       d = Device::upload(host_copy(fit.damping, std::size_t(ne))),
+       qw = Device::upload(host_copy(fit.qw, std::size_t(ne))), qx = Device::upload(host_copy(fit.qx, std::size_t(ne))),
+       qy = Device::upload(host_copy(fit.qy, std::size_t(ne))), qz = Device::upload(host_copy(fit.qz, std::size_t(ne))),
+       cx = Device::upload(host_copy(fit.cx, std::size_t(ne))), cy = Device::upload(host_copy(fit.cy, std::size_t(ne))),
+       cz = Device::upload(host_copy(fit.cz, std::size_t(ne))), px = Device::upload(host_copy(fit.pull_x, pulls)),
+       py = Device::upload(host_copy(fit.pull_y, pulls)), pz = Device::upload(host_copy(fit.pull_z, pulls));
   const std::size_t entries = std::size_t(gather.entries) * std::size_t(np);
-  auto slot = Device::upload(copy(gather.slot, entries));
-  auto ks = Device::upload(copy(gather.k_sum, std::size_t(np))),
-       ds = Device::upload(copy(gather.d_sum, std::size_t(np))),
-       share = Device::upload(copy(gather.share, std::size_t(np))),
-       im = Device::upload(copy(gather.inv_mass, std::size_t(np))),
+  auto slot = Device::upload(host_copy(gather.slot, entries));
+  auto ks = Device::upload(host_copy(gather.k_sum, std::size_t(np))),
+       ds = Device::upload(host_copy(gather.d_sum, std::size_t(np))),
+       share = Device::upload(host_copy(gather.share, std::size_t(np))),
+       im = Device::upload(host_copy(gather.inv_mass, std::size_t(np))),
        da = Device::upload(std::vector<S>(std::size_t(3 * np)));
   // the CPU loop (writes the skin's own rotations, centroids and pulls)
   const sinew::kernels::ElementFit<S, 3> host_fit{fit};
