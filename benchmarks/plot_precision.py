@@ -31,15 +31,16 @@ for b in data["benchmarks"]:
     runs.setdefault(problem, {}).setdefault(integrator, []).append(
         (b["dt"], wall, b["error_position"], b["error_angle"], b["error_volume"], ir / b["T"] if ir else None))
 
-problems = ["spring", "damped_spring", "pendulum", "chain", "knee"]
+problems = ["spring", "damped_spring", "pendulum", "chain", "knee", "knee_free"]
 titles = {"spring": "undamped spring (exact)", "damped_spring": "damped spring, zeta 0.1 (exact)",
           "pendulum": "pendulum from 2 rad (exact)", "chain": "muscle chain (RK4 reference)",
-          "knee": "knee scene, RMS point position (RK4 reference)"}
+          "knee": "knee scene, RMS point position (RK4 reference)",
+          "knee_free": "knee scene without a collision rule (RK4 ref.)"}
 kinds = 2 if counts else 1  # wall time; instructions
 cols = 4
 style = {"semi-implicit": "o-", "explicit-euler": "s--", "verlet": "^-", "rk4": "D-"}
 colour = {"semi-implicit": "tab:green", "explicit-euler": "tab:blue", "verlet": "tab:red", "rk4": "tab:orange"}
-panels = [(p, 2, "error [m]" if p in ("chain", "knee") else "error [m or rad]") for p in problems]
+panels = [(p, 2, "error [m]" if p in ("chain", "knee", "knee_free") else "error [m or rad]") for p in problems]
 panels += [("knee", 3, "knee angle error [rad]"), ("knee", 4, "muscle volume ratio error")]
 per_kind = -(-len(panels) // cols)
 fig, axes = plt.subplots(per_kind * kinds, cols, figsize=(4.2 * cols, 3.4 * per_kind * kinds), squeeze=False,

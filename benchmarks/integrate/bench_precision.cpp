@@ -3,7 +3,8 @@
 // at t = 1, 2, ..., 10 s, for the scenes the error at their end time.
 //  - closed forms: the undamped and the damped spring, the pendulum (large swing; the exact
 //    solution by Jacobi's elliptic functions);
-//  - without one: a spring muscle chain and the knee scene, against the same model in double
+//  - without one: a spring muscle chain and the knee scene (with the projection rule, and without
+//    a collision rule: "knee_free"), against the same model in double
 //    precision with RK4 at a small dt. A reference is accepted only when halving its dt changes it
 //    by less than 1 % of the smallest error measured against it; the binary checks and prints
 //    this, and records it in the JSON's context.
@@ -11,8 +12,10 @@
 // error_angle (the knee angle [rad]), error_volume (the largest muscle volume ratio difference).
 // `bench_precision --run NAME` runs one configuration once, without Google Benchmark, for
 // callgrind (benchmarks/callgrind_precision.sh counts its instructions).
-// `--knee-reference-dt=DT` sets RK4's dt for the knee's reference (1e-5 s); `--references-only`
-// computes the references, prints their verdicts and stops.
+// `--knee-reference-dt=DT` sets RK4's dt for the knee's reference (1e-5 s),
+// `--knee-free-reference-dt=DT` that of the knee without a rule (5e-7 s); `--references-only`
+// computes the references, prints their verdicts and stops; `--change-history=knee` (or knee_free)
+// runs a reference at its dt and dt/2 side by side and prints their difference every millisecond.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -152,23 +155,35 @@ const sinew::model::KneeModel<S>& knee_model() {
   return m;
 }
 
-/// The knee flexion (the example's activation ramp) to T, with the projection rule.
-template <class I>
-Snapshot run_knee(S T, S dt) {
+/// The knee scene of the example's model at dt, with the projection rule (problem "knee") or
+/// without a collision rule (Rule = NoCollision, problem "knee_free").
+template <class I, class Rule>
+using KneeScene = sinew::Scene<I, Rule, sinew::Serial, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
+template <class I, class Rule>
+KneeScene<I, Rule> knee_scene(S dt) {
   const auto& model = knee_model();
   sinew::SceneOptions<S> o;
   o.dt = dt;
   o.check_interval = 10;
-  sinew::Scene<I, sinew::ClosestPointProjection, sinew::Serial, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
-      scene(model.skeleton, o, model.muscles, model.fat);
-  auto& m = scene.template tissue<0>();
+  return KneeScene<I, Rule>(model.skeleton, o, model.muscles, model.fat);
+}
+
+/// One step of the knee flexion (the example's activation ramp).
+template <class Scene>
+void flexion_step(Scene& scene) {
+  for (sinew::index f : {0, 1})
+    scene.template tissue<0>().set_activation(f, sinew::model::flexor_activation(scene.time(), S(0.85)));
+  scene.step();
+}
+
+/// The knee flexion to T.
+template <class I, class Rule = sinew::ClosestPointProjection>
+Snapshot run_knee(S T, S dt) {
+  auto scene = knee_scene<I, Rule>(dt);
   Snapshot s;
   try {
     const auto n = static_cast<long>(std::llround(T / dt));
-    for (long k = 0; k < n; ++k) {
-      for (sinew::index f : {0, 1}) m.set_activation(f, sinew::model::flexor_activation(scene.time(), 0.85));
-      scene.step();
-    }
+    for (long k = 0; k < n; ++k) flexion_step(scene);
   } catch (const sinew::Unstable&) {
     s.ok = false;
     return s;
@@ -176,6 +191,35 @@ Snapshot run_knee(S T, S dt) {
   s = snapshot(scene);
   s.angle = scene.joint_angle(scene.skeleton().joint_index(sinew::model::LegNames::knee));
   return s;
+}
+
+/// --change-history: the knee's RK4 runs at dt and dt/2 side by side to T; every millisecond the
+/// RMS change between them and the point that changed most. Shows when and where a reference's
+/// halving moves it (docs/benchmarks.md, "Work-precision").
+template <class Rule>
+void change_history(S dt, S T) {
+  auto a = knee_scene<sinew::RK4, Rule>(dt);
+  auto b = knee_scene<sinew::RK4, Rule>(dt / 2);
+  const auto per_ms = static_cast<long>(std::llround(1e-3 / dt));
+  const auto n = static_cast<long>(std::llround(T / dt));
+  std::printf("t [s]  RMS change [m]  largest [m]  at point\n");
+  for (long k = 1; k <= n; ++k) {
+    flexion_step(a);
+    flexion_step(b), flexion_step(b);
+    if (k % per_ms != 0) continue;
+    const Snapshot sa = snapshot(a), sb = snapshot(b);
+    S sum = 0, worst = 0;
+    std::size_t at = 0;
+    for (std::size_t p = 0; p < sa.points.size() / 3; ++p) {
+      S e = 0;
+      for (std::size_t c = 0; c < 3; ++c)
+        e += (sa.points[3 * p + c] - sb.points[3 * p + c]) * (sa.points[3 * p + c] - sb.points[3 * p + c]);
+      sum += e;
+      if (e > worst) worst = e, at = p;
+    }
+    std::printf("%.3f  %.3e  %.3e  %zu\n", double(k) * dt, std::sqrt(sum / S(sa.points.size() / 3)), std::sqrt(worst),
+                at);
+  }
 }
 
 struct Errors {
@@ -237,16 +281,32 @@ void add_integrator(const char* iname) {
   for (const S dt : {2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5})
     configs().push_back({std::string("chain/") + iname + "/dt:" + std::to_string(dt), "chain", iname, dt, 0.2,
                          [=] { return compare(run_chain<I>(0.2, dt), references().at("chain").at); }});
-  for (const S dt : {6e-4, 4e-4, 2e-4, 1e-4, 5e-5})
+  for (const S dt : {6e-4, 4e-4, 2e-4, 1e-4, 5e-5}) {
     configs().push_back({std::string("knee/") + iname + "/dt:" + std::to_string(dt), "knee", iname, dt, 0.5, [=] {
                            const Snapshot s = run_knee<I>(0.5, dt);
                            if (!s.ok) return Errors{NAN, NAN, NAN};
                            return compare(s, references().at("knee").at);
                          }});
+    configs().push_back(
+        {std::string("knee_free/") + iname + "/dt:" + std::to_string(dt), "knee_free", iname, dt, 0.5, [=] {
+           const Snapshot s = run_knee<I, sinew::NoCollision>(0.5, dt);
+           if (!s.ok) return Errors{NAN, NAN, NAN};
+           return compare(s, references().at("knee_free").at);
+         }});
+  }
+}
+
+/// Problems measured against a reference run rather than a closed form.
+bool against_reference(const std::string& problem) {
+  return problem == "chain" || problem == "knee" || problem == "knee_free";
 }
 
 /// RK4's dt for the knee's reference (--knee-reference-dt=); 1e-5 s by default (docs/benchmarks.md).
 S knee_reference_dt = 1e-5;
+/// The same for the knee without a collision rule (--knee-free-reference-dt=); 5e-7 s by default:
+/// the scene converges at first order, and at 1e-6 s the change (9.4e-8 m) was just above 1 % of its
+/// smallest error (9.2e-6 m).
+S knee_free_reference_dt = 5e-7;
 
 void make_references() {
   Reference& c = references()["chain"];
@@ -259,6 +319,11 @@ void make_references() {
   k.at = run_knee<sinew::RK4>(0.5, k.dt);
   k.half = run_knee<sinew::RK4>(0.5, k.dt / 2);
   k.change = compare(k.half, k.at).position;
+  Reference& f = references()["knee_free"];
+  f.dt = knee_free_reference_dt;
+  f.at = run_knee<sinew::RK4, sinew::NoCollision>(0.5, f.dt);
+  f.half = run_knee<sinew::RK4, sinew::NoCollision>(0.5, f.dt / 2);
+  f.change = compare(f.half, f.at).position;
 }
 
 __attribute__((noinline)) Errors run_config(const Config& c) { return c.run(); }
@@ -268,17 +333,33 @@ __attribute__((noinline)) Errors run_config(const Config& c) { return c.run(); }
 int main(int argc, char** argv) {
   // this binary's own options, taken out before Google Benchmark reads the rest
   bool references_only = false;
+  std::string history;  // "knee" or "knee_free": print the reference's change over time and stop
   int kept = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a.rfind("--knee-reference-dt=", 0) == 0)
       knee_reference_dt = std::stod(a.substr(20));
+    else if (a.rfind("--knee-free-reference-dt=", 0) == 0)
+      knee_free_reference_dt = std::stod(a.substr(25));
     else if (a == "--references-only")
       references_only = true;
+    else if (a.rfind("--change-history=", 0) == 0)
+      history = a.substr(17);
     else
       argv[kept++] = argv[i];
   }
   argc = kept;
+  if (history == "knee" || history == "knee_free") {
+    if (history == "knee")
+      change_history<sinew::ClosestPointProjection>(knee_reference_dt, 0.5);
+    else
+      change_history<sinew::NoCollision>(knee_free_reference_dt, 0.5);
+    return 0;
+  }
+  if (!history.empty()) {
+    std::fprintf(stderr, "bench_precision: --change-history= takes knee or knee_free, not '%s'\n", history.c_str());
+    return 2;
+  }
   add_integrator<sinew::SemiImplicitEuler>("semi-implicit");
   add_integrator<sinew::ExplicitEuler>("explicit-euler");
   add_integrator<sinew::VelocityVerlet>("verlet");
@@ -286,9 +367,12 @@ int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--run") {  // one configuration, for callgrind
     for (const Config& c : configs())
       if (c.name == argv[2]) {
-        references()["chain"], references()["knee"];  // empty: the run is counted, not compared
+        // empty: the run is counted, not compared
+        references()["chain"], references()["knee"], references()["knee_free"];
+        // the knee's model is built once per process: before the counted run, not inside it
+        if (c.problem.rfind("knee", 0) == 0) knee_model();
         const Errors e = run_config(c);
-        if (c.problem == "chain" || c.problem == "knee")
+        if (against_reference(c.problem))
           std::printf("%s: ran (no reference in --run mode)\n", c.name.c_str());
         else
           std::printf("%s: error_position %.6e\n", c.name.c_str(), e.position);
@@ -306,7 +390,7 @@ int main(int argc, char** argv) {
   // the smallest error measured against each reference, from one untimed pass
   std::map<std::string, S> smallest;
   for (const Config& c : configs())
-    if (c.problem == "chain" || c.problem == "knee") {
+    if (against_reference(c.problem)) {
       const Errors e = c.run();
       if (std::isfinite(e.position) && e.position > 0) {
         auto [it, fresh] = smallest.emplace(c.problem, e.position);
