@@ -261,6 +261,19 @@ std::map<std::string, Reference>& references() {
   return r;
 }
 
+/// The knee flexion with integrator I and collision rule Rule over its dt sweep, against the
+/// reference of `problem`.
+template <class I, class Rule>
+void add_knee(const char* iname, const char* problem) {
+  for (const S dt : {6e-4, 4e-4, 2e-4, 1e-4, 5e-5})
+    configs().push_back(
+        {std::string(problem) + "/" + iname + "/dt:" + std::to_string(dt), problem, iname, dt, 0.5, [=] {
+           const Snapshot s = run_knee<I, Rule>(0.5, dt);
+           if (!s.ok) return Errors{NAN, NAN, NAN};
+           return compare(s, references().at(problem).at);
+         }});
+}
+
 template <class I>
 void add_integrator(const char* iname) {
   const S w = 10;
@@ -281,19 +294,8 @@ void add_integrator(const char* iname) {
   for (const S dt : {2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5})
     configs().push_back({std::string("chain/") + iname + "/dt:" + std::to_string(dt), "chain", iname, dt, 0.2,
                          [=] { return compare(run_chain<I>(0.2, dt), references().at("chain").at); }});
-  for (const S dt : {6e-4, 4e-4, 2e-4, 1e-4, 5e-5}) {
-    configs().push_back({std::string("knee/") + iname + "/dt:" + std::to_string(dt), "knee", iname, dt, 0.5, [=] {
-                           const Snapshot s = run_knee<I>(0.5, dt);
-                           if (!s.ok) return Errors{NAN, NAN, NAN};
-                           return compare(s, references().at("knee").at);
-                         }});
-    configs().push_back(
-        {std::string("knee_free/") + iname + "/dt:" + std::to_string(dt), "knee_free", iname, dt, 0.5, [=] {
-           const Snapshot s = run_knee<I, sinew::NoCollision>(0.5, dt);
-           if (!s.ok) return Errors{NAN, NAN, NAN};
-           return compare(s, references().at("knee_free").at);
-         }});
-  }
+  add_knee<I, sinew::ClosestPointProjection>(iname, "knee");
+  add_knee<I, sinew::NoCollision>(iname, "knee_free");
 }
 
 /// Problems measured against a reference run rather than a closed form.
