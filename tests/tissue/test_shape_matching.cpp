@@ -120,6 +120,16 @@ TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that name
     spec.attached = {{0, 4}, {0, 7}, {0, 4}};
     sinew::ShapeMatchingSkin<S> twice(spec);
     CHECK_THROWS_WITH(twice.bind(world), Catch::Contains("point 4 is attached twice"));
+    // constrain needs the attachments' local positions, which initial_state takes
+    spec.attached = {{0, 4}};
+    sinew::ShapeMatchingSkin<S> fresh(spec);
+    fresh.bind(world);
+    const sinew::index n = fresh.point_count();
+    std::vector<S> q(std::size_t(3 * n)), v(std::size_t(3 * n));
+    const sinew::Pose<S> pose{};
+    CHECK_THROWS_WITH(
+        fresh.constrain(&pose, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n)),
+        Catch::Contains("initial_state() before constrain()"));
   }
   SECTION("stiffness <= 0") {
     spec.stiffness[1] = 0;

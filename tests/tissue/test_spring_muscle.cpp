@@ -122,6 +122,14 @@ TEST_CASE("SpringMuscle: bad input is rejected with a message that names it", "[
     CHECK_THROWS_WITH(muscle.set_activation(0, -0.1), Catch::Contains("activation must be in [0, 1]"));
     CHECK_THROWS_WITH(muscle.set_activation(0, std::nan("")), Catch::Contains("activation must be in [0, 1]"));
   }
+  SECTION("constrain before bind: its attached ends are not known yet") {
+    const sinew::SpringMuscle<S> muscle({spec});
+    std::vector<S> q(3 * 4), v(3 * 4);
+    const sinew::Pose<S> world{};
+    CHECK_THROWS_WITH(
+        muscle.constrain(&world, sinew::points_in_blocks(q.data(), 4), sinew::points_in_blocks(v.data(), 4)),
+        Catch::Contains("bind() to a skeleton before constrain()"));
+  }
   SECTION("attachment on a bone that does not exist") {
     spec.insertion.bone = 4;
     CHECK_THROWS_WITH((ChainScene<S>(sinew::Skeleton<S>{}, {}, sinew::SpringMuscle<S>({spec}))),

@@ -252,6 +252,9 @@ class ShapeMatchingSkin {
   /// Moves the attached points with their bones, in one pass under exec.
   template <class Exec>
   void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    // the attachments' local positions are taken by initial_state(); before it there would be none
+    detail::require_lazy(attached_.size() == index(spec_.attached.size()),
+                         [&] { return "skin '" + spec_.name + "': initial_state() before constrain()"; });
     attached_.apply(exec, poses, x, v);
   }
   /// The same on the calling thread.

@@ -248,6 +248,8 @@ class SpringMuscle {
   /// passes write).
   template <class Exec>
   void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+    // the ends are listed by bind(); before it there would be nothing to move
+    detail::require_lazy(bound_, [] { return std::string("SpringMuscle: bind() to a skeleton before constrain()"); });
     ends_.apply(exec, poses, x, v);
   }
   /// The same on the calling thread.
