@@ -47,17 +47,20 @@ TEST_CASE("execution concept: the built-in policies model it, a plain int does n
 }
 
 namespace {
+/// The OpenMP thread number of the caller (0 without OpenMP).
+int this_thread() {
+#if defined(_OPENMP)
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
 /// A kernel whose index is a block of 256 elements, recording the thread of each block.
 struct BlockKernel {
   static constexpr int block_size = 256;
   int* thread;
-  void operator()(sinew::index b) const {
-#if defined(_OPENMP)
-    thread[b] = omp_get_thread_num();
-#else
-    thread[b] = 0;
-#endif
-  }
+  void operator()(sinew::index b) const { thread[b] = this_thread(); }
 };
 }  // namespace
 
@@ -133,11 +136,7 @@ TEST_CASE("OpenMP: a pass over a laid-out flat state gives each thread the value
   int* f = flat.data();
   int* v = visits.data();
   sinew::for_each(two, size, [=](sinew::index i) {
-#if defined(_OPENMP)
-    f[i] = omp_get_thread_num();
-#else
-    f[i] = 0;
-#endif
+    f[i] = this_thread();
     v[i] += 1;
   });
   CHECK(std::count(visits.begin(), visits.end(), 1) == size);
@@ -146,13 +145,7 @@ TEST_CASE("OpenMP: a pass over a laid-out flat state gives each thread the value
     // a pass over this tissue's points (its length is not the layout's: an even split)
     std::vector<int> by_point(std::size_t(m), -1);
     int* b = by_point.data();
-    sinew::for_each(two, m, [=](sinew::index p) {
-#if defined(_OPENMP)
-      b[p] = omp_get_thread_num();
-#else
-      b[p] = 0;
-#endif
-    });
+    sinew::for_each(two, m, [=](sinew::index p) { b[p] = this_thread(); });
     sinew::index mismatched = 0;
     for (sinew::index p = 0; p < m; ++p)
       for (sinew::index c = 0; c < 3; ++c)
