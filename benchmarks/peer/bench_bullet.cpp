@@ -30,10 +30,12 @@ namespace {
 
 constexpr double h = 0.01, k_e = 1000, point_mass = 1e-3;
 
-/// The lattice: box_lattice with its bottom layer (z = 0) attached to the ground.
+/// The lattice: box_lattice with its bottom layer (z = 0) attached to the ground; `grid` false
+/// keeps ShapeMatchingSkin's general kernels for it (per-slot indices), true its grid kernels.
 template <class S>
-sinew::SkinSpec<S> lattice(int n) {
+sinew::SkinSpec<S> lattice(int n, bool grid = true) {
   sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(n, n, n, S(h), S(k_e), S(0), S(point_mass));
+  s.grid_kernels = grid;
   sinew::model::damping_from_ratio(s, S(0.1));
   for (sinew::index i = 0; i < sinew::index(s.points.size()); ++i)
     if (s.points[std::size_t(i)].z() == 0) s.attached.push_back({0, i});
@@ -46,12 +48,12 @@ using SkinScene =
     sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>>;
 
 template <class S>
-std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt) {
+std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt, bool grid = true) {
   sinew::SceneOptions<S> o;
   o.dt = S(dt);
   o.check_interval = 0;
   sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
-  return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n)));
+  return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)));
 }
 
 /// Bullet's world with one soft body on the same lattice.
@@ -120,10 +122,11 @@ double common_dt() {
   return dt;
 }
 
-template <class S>
+/// sinew's scene step, ns per node: the grid kernels (Grid) or the general ones.
+template <class S, bool Grid>
 void BM_SinewSkin(benchmark::State& state) {
   const int n = int(state.range(0));
-  auto scene = sinew_scene<S>(n, common_dt());
+  auto scene = sinew_scene<S>(n, common_dt(), Grid);
   for (auto _ : state) scene->step();
   const double nodes = double(n) * n * n;
   state.counters["nodes"] = nodes;
@@ -131,8 +134,10 @@ void BM_SinewSkin(benchmark::State& state) {
       benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["dt"] = common_dt();
 }
-BENCHMARK_TEMPLATE(BM_SinewSkin, float)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
-BENCHMARK_TEMPLATE(BM_SinewSkin, double)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_SinewSkin, float, true)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_SinewSkin, double, true)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_SinewSkin, float, false)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_SinewSkin, double, false)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 
 void BM_BulletSoftBody(benchmark::State& state) {
   const int n = int(state.range(0));

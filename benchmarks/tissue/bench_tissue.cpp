@@ -1,5 +1,6 @@
 // Tissue kernels per element: the shape-matching pass (rotation fit plus goal gather) per
-// point, and the muscle-surface update per vertex, on 1 and 2 threads.
+// point, with the general kernels and with the grid kernels of a box lattice, and the
+// muscle-surface update per vertex, on 1 and 2 threads.
 #include <sinew/sinew.hpp>
 
 #include "../support.hpp"
@@ -8,18 +9,22 @@ namespace {
 
 using S = double;
 
-/// A box lattice of n^3 points, one warm-started rotation iteration per evaluation.
+/// A box lattice of n^3 points, one warm-started rotation iteration per evaluation; `grid` false
+/// keeps the general kernels.
 template <class T>
-sinew::SkinSpec<T> box(int n) {
+sinew::SkinSpec<T> box(int n, bool grid) {
   sinew::SkinSpec<T> s = sinew::model::box_lattice<T>(n, n, n, T(0.01), T(100), T(0.1), T(0.001));
   s.iterations = 1;
+  s.grid_kernels = grid;
   return s;
 }
 
-/// One shape-matching evaluation (fit every element, gather every point), ns per point.
-template <class T>
-void BM_ShapeMatching(benchmark::State& state) {
-  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0))));
+/// One shape-matching evaluation (fit every element, gather every point), ns per point: the
+/// general kernels (per-slot indices and rest offsets) or the grid kernels.
+template <class T, bool Grid>
+void shape_matching(benchmark::State& state) {
+  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0)), Grid));
+  if (skin.uses_grid() != Grid) state.SkipWithError("the lattice did not take the kernels asked for");
   const sinew::index n = skin.point_count();
   std::vector<T> q(3 * n), v(3 * n, 0), a(3 * n);
   for (sinew::index i = 0; i < n; ++i) {
@@ -33,13 +38,27 @@ void BM_ShapeMatching(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
   sinew::bench::per_element(state, double(n));
-  // the least traffic of one evaluation, each array once: per element its 8 slots' point index,
-  // rest offset and pull (written), k, d, the rotation in and out and the centroid; per point
-  // x and v for each of the two passes, its 8 slot entries, the 8 pulls it reads, K, D, share,
-  // 1/m and its acceleration (about 0.96 kB per point in double, 0.54 kB in float)
   const double e = double(skin.element_count()), t = sizeof(T);
-  sinew::bench::bandwidth(state,
-                          e * (8 * 8 + (8 * 3 + 8 * 3 + 2 + 8 + 3) * t) + double(n) * (8 * 8 + (12 + 24 + 7) * t));
+  if (Grid)
+    // the least traffic, each array once: per cell k, d, the rotation in and out and the 12 goal
+    // values written; per point x and v for each pass, the 12 goal values read (each cell's
+    // once), K, D, share, 1/m and its acceleration (about 0.42 kB per point in double)
+    sinew::bench::bandwidth(state, e * (2 + 8 + 12) * t + double(n) * (12 + 12 + 7) * t);
+  else
+    // per element its 8 slots' point index, rest offset and pull (written), k, d, the rotation in
+    // and out and the centroid; per point x and v for each of the two passes, its 8 slot entries,
+    // the 8 pulls it reads, K, D, share, 1/m and its acceleration (about 0.96 kB per point in
+    // double, 0.54 kB in float)
+    sinew::bench::bandwidth(state,
+                            e * (8 * 8 + (8 * 3 + 8 * 3 + 2 + 8 + 3) * t) + double(n) * (8 * 8 + (12 + 24 + 7) * t));
+}
+template <class T>
+void BM_ShapeMatching(benchmark::State& state) {
+  shape_matching<T, false>(state);
+}
+template <class T>
+void BM_GridShapeMatching(benchmark::State& state) {
+  shape_matching<T, true>(state);
 }
 
 /// The surface update of `chains` muscles of 16 segments and 12 vertices per ring, ns per vertex.
@@ -78,6 +97,8 @@ void BM_SurfaceUpdate(benchmark::State& state) {
 
 BENCHMARK_TEMPLATE(BM_ShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_ShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_GridShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_GridShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();
 SINEW_BENCH_STREAM_PROBE();
 BENCHMARK_MAIN();

@@ -294,6 +294,32 @@ void check_rotation_fit(const Device& dev) {
   require_close("rotation fit: quaternions", host_q, dev_q, std::vector<S>(host_q.size(), S(1)), 64 * eps<S>);
 }
 
+/// The scale s_i of compare_skin's tolerance, per acceleration component (below), from the skin's
+/// general kernels after their fit (centroids, slots, rest offsets).
+template <class S>
+std::vector<S> acceleration_scale(const sinew::kernels::ElementFit<S>& fit,
+                                  const sinew::kernels::PointGoalAccel<S>& gather, sinew::Points<const S> hx,
+                                  sinew::Points<const S> hv, const Eigen::Matrix<S, 3, 1>& g) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const index np = gather.points, ne = fit.elements, slots = 8 * ne;
+  std::vector<S> scale(std::size_t(3 * np), std::abs(g(2)));
+  for (index i = 0; i < np; ++i) {
+    S s = 0;
+    for (int j = 0; j < gather.entries; ++j) {
+      const index sl = gather.slot[j * np + i];
+      if (sl >= slots) continue;  // padding
+      const index e = sl % ne;
+      const vec3 c(fit.cx[e], fit.cy[e], fit.cz[e]), r(fit.rx[sl], fit.ry[sl], fit.rz[sl]);
+      vec3 mv = vec3::Zero();
+      for (int l = 0; l < 8; ++l) mv += hv.get(fit.verts[l * ne + e]) / S(8);
+      s += fit.k[e] * (c.norm() + r.norm()) + fit.damping[e] * mv.norm();
+    }
+    s += gather.k_sum[i] * hx.get(i).norm() + gather.d_sum[i] * hv.get(i).norm();
+    for (int c = 0; c < 3; ++c) scale[std::size_t(c * np + i)] += gather.inv_mass[i] * gather.share[i] * s;
+  }
+  return scale;
+}
+
 /// Shape matching (ShapeMatchingSkin's own kernels and arrays, copied for the device) at state
 /// (x, v): ElementFit (3 warm-started rotation steps) then PointGoalAccel, in a CPU loop and on
 /// the device. Each pull P = k (c + R r) + d mean(v) carries the centroid's 8 eps |c| and each
@@ -363,23 +389,64 @@ void compare_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, co
   };
   centroids(fit.cx, cx), centroids(fit.cy, cy), centroids(fit.cz, cz);
   require_close(what + ": centroids", hc, dc, cscale, 16 * eps<S>);
-  // accelerations, against each point's scale
-  std::vector<S> scale(std::size_t(3 * np), std::abs(g(2)));
-  for (index i = 0; i < np; ++i) {
-    S s = 0;
-    for (int j = 0; j < gather.entries; ++j) {
-      const index sl = gather.slot[j * np + i];
-      if (sl >= index(slots)) continue;  // padding
-      const index e = sl % ne;
-      const vec3 c(fit.cx[e], fit.cy[e], fit.cz[e]), r(fit.rx[sl], fit.ry[sl], fit.rz[sl]);
-      vec3 mv = vec3::Zero();
-      for (int l = 0; l < 8; ++l) mv += hv.get(fit.verts[l * ne + e]) / S(8);
-      s += fit.k[e] * (c.norm() + r.norm()) + fit.damping[e] * mv.norm();
-    }
-    s += gather.k_sum[i] * hx.get(i).norm() + gather.d_sum[i] * hv.get(i).norm();
-    for (int c = 0; c < 3; ++c) scale[std::size_t(c * np + i)] += gather.inv_mass[i] * gather.share[i] * s;
-  }
-  require_close(what + ": accelerations", ax, Device::download(da), scale, 128 * eps<S>);
+  require_close(what + ": accelerations", ax, Device::download(da), acceleration_scale(fit, gather, hx, hv, g),
+                128 * eps<S>);
+}
+
+/// The grid kernels of a box lattice's skin (GridFit with 3 rotation steps, then GridGoalAccel) at
+/// state (x, v), in a CPU loop and on the device, and the CPU loop against the general kernels
+/// (ElementFit, PointGoalAccel) on the same state and warm start. The grid kernels form the same
+/// sums as the general ones in another association (b + M r for k (c + R r) + d v-bar, the cells in
+/// offset order) and take the first cell's rest offsets, within 32 eps of the largest coordinate
+/// of every cell's: the same bound as compare_skin's, 128 eps s_i, holds for all three.
+template <class Device, class S>
+void compare_grid_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, const std::vector<S>& x,
+                       const std::vector<S>& vel, const std::string& what) {
+  REQUIRE(skin.uses_grid());
+  const index np = skin.point_count(), ne = skin.element_count();
+  const sinew::Points<const S> hx = sinew::points_in_blocks<const S>(x.data(), np),
+                               hv = sinew::points_in_blocks<const S>(vel.data(), np);
+  const Eigen::Matrix<S, 3, 1> g(0, 0, S(-9.81));
+  std::vector<S> general(std::size_t(3 * np)), ax(std::size_t(3 * np));
+  // the general kernels from the identity, as the grid's rotations start
+  const sinew::kernels::ElementFit<S> fit = skin.fit_kernel(hx, hv);
+  const sinew::kernels::PointGoalAccel<S> gather =
+      skin.goal_kernel(hx, hv, sinew::points_in_blocks<S>(general.data(), np), g);
+  for (index e = 0; e < ne; ++e) fit.qw[e] = 1, fit.qx[e] = fit.qy[e] = fit.qz[e] = 0;
+  const sinew::kernels::ElementFit<S, 3> general_fit{fit};
+  for (index e = 0; e < ne; ++e) general_fit(e);
+  for (index i = 0; i < np; ++i) gather(i);
+  // the grid kernels with the skin's host arrays, and copies for the device
+  const sinew::kernels::GridFit<S> grid = skin.grid_fit_kernel(hx, hv);
+  const sinew::kernels::GridGoalAccel<S> grid_gather =
+      skin.grid_goal_kernel(hx, hv, sinew::points_in_blocks<S>(ax.data(), np), g);
+  const std::size_t cells = std::size_t(grid.cells);
+  for (std::size_t c = 0; c < cells; ++c)
+    grid.q[c] = 1, grid.q[cells + c] = grid.q[2 * cells + c] = grid.q[3 * cells + c] = 0;
+  auto dx = Device::upload(x), dv = Device::upload(vel);
+  auto k = Device::upload(host_copy(grid.k, cells)), d = Device::upload(host_copy(grid.damping, cells)),
+       q = Device::upload(host_copy(grid.q, 4 * cells)), goal = Device::upload(host_copy(grid.goal, 12 * cells));
+  auto ks = Device::upload(host_copy(grid_gather.k_sum, std::size_t(np))),
+       ds = Device::upload(host_copy(grid_gather.d_sum, std::size_t(np))),
+       share = Device::upload(host_copy(grid_gather.share, std::size_t(np))),
+       im = Device::upload(host_copy(grid_gather.inv_mass, std::size_t(np))),
+       da = Device::upload(std::vector<S>(std::size_t(3 * np)));
+  const sinew::kernels::GridFit<S, 3> host_fit{grid};
+  for (index p = 0; p < skin.grid_fit_count(); ++p) host_fit(p);
+  for (index i = 0; i < np; ++i) grid_gather(i);
+  sinew::kernels::GridFit<S, 3> df{grid};
+  df.x = Device::ptr(dx), df.y = df.x + np, df.z = df.x + 2 * np;
+  df.vx = Device::ptr(dv), df.vy = df.vx + np, df.vz = df.vx + 2 * np;
+  df.k = Device::ptr(k), df.damping = Device::ptr(d), df.q = Device::ptr(q), df.goal = Device::ptr(goal);
+  for_each(dev.policy, skin.grid_fit_count(), df);
+  sinew::kernels::GridGoalAccel<S> dg{grid_gather};
+  dg.x = df.x, dg.y = df.y, dg.z = df.z, dg.vx = df.vx, dg.vy = df.vy, dg.vz = df.vz, dg.goal = df.goal;
+  dg.k_sum = Device::ptr(ks), dg.d_sum = Device::ptr(ds), dg.share = Device::ptr(share), dg.inv_mass = Device::ptr(im);
+  dg.ax = Device::ptr(da), dg.ay = dg.ax + np, dg.az = dg.ax + 2 * np;
+  for_each(dev.policy, np, dg);
+  const std::vector<S> scale = acceleration_scale(fit, gather, hx, hv, g);
+  require_close(what + ": grid against general kernels", general, ax, scale, 128 * eps<S>);
+  require_close(what + ": grid accelerations", ax, Device::download(da), scale, 128 * eps<S>);
 }
 
 /// Shape matching on a 9 x 7 x 5 box lattice, turned by 0.4 rad, stretched 10 % along x, with
@@ -401,6 +468,7 @@ void check_shape_matching(const Device& dev) {
     for (int c = 0; c < 3; ++c) x[std::size_t(c * np + i)] = p(c) + noise[std::size_t(3 * i + c)];
   }
   compare_skin(dev, skin, x, vel, "shape matching");
+  compare_grid_skin(dev, skin, x, vel, "shape matching");
 }
 
 /// Closest-point projection against a closed tube (model::tube_mesh, 12 rings of 16), for points

@@ -10,10 +10,13 @@
 
 namespace {
 
-/// A box lattice of nx * ny * nz points at spacing h, point masses 10 g.
+/// A box lattice of nx * ny * nz points at spacing h, point masses 10 g; `grid` false keeps the
+/// general kernels for it.
 template <class S>
-sinew::SkinSpec<S> box(int nx, int ny, int nz, S h, S k, S d) {
-  return sinew::model::box_lattice<S>(nx, ny, nz, h, k, d, S(0.01));
+sinew::SkinSpec<S> box(int nx, int ny, int nz, S h, S k, S d, bool grid = true) {
+  sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(nx, ny, nz, h, k, d, S(0.01));
+  s.grid_kernels = grid;
+  return s;
 }
 
 /// Largest force magnitude (m * |a|) over the points for positions x, no gravity.
@@ -36,7 +39,9 @@ S largest_force(const sinew::ShapeMatchingSkin<S>& skin, std::vector<S>& q, std:
 
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: a lattice at rest feels no force", "[tissue][skin]", float, double) {
   using S = TestType;
-  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1));
+  const bool grid = GENERATE(true, false);
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1, grid));
+  REQUIRE(skin.uses_grid() == grid);
   const sinew::index n = skin.point_count();
   std::vector<S> q(3 * n), v(3 * n, 0);
   const sinew::Pose<S> root{};
@@ -48,7 +53,9 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: a lattice at rest feels no force", "[tiss
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: a rigid rotation and translation give no force", "[tissue][skin]", float,
                    double) {
   using S = TestType;
-  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1));
+  const bool grid = GENERATE(true, false);
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, S(0.01), 100, 1, grid));
+  REQUIRE(skin.uses_grid() == grid);
   const sinew::index n = skin.point_count();
   std::vector<S> q(3 * n), v(3 * n, 0);
   const Eigen::Matrix<S, 3, 3> R =
@@ -63,7 +70,8 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: a rigid rotation and translation give no 
 
 TEST_CASE("ShapeMatchingSkin: a stretched lattice returns to its rest shape", "[tissue][skin]") {
   using S = double;
-  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, 0.01, 50, 0.2));
+  const bool grid = GENERATE(true, false);
+  sinew::ShapeMatchingSkin<S> skin(box<S>(4, 3, 3, 0.01, 50, 0.2, grid));
   const sinew::index n = skin.point_count();
   sinew::SceneOptions<S> o;
   o.dt = 2e-4;
@@ -89,8 +97,9 @@ TEST_CASE("ShapeMatchingSkin: a stretched lattice returns to its rest shape", "[
 
 TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tissue][skin]") {
   using S = double;
-  auto run = [](int threads) {
-    sinew::ShapeMatchingSkin<S> skin(box<S>(12, 10, 8, 0.01, 50, 0.05));
+  const bool grid = GENERATE(true, false);
+  auto run = [grid](int threads) {
+    sinew::ShapeMatchingSkin<S> skin(box<S>(12, 10, 8, 0.01, 50, 0.05, grid));
     sinew::SceneOptions<S> o;
     o.dt = 2e-4;
     sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
@@ -102,6 +111,116 @@ TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tis
   };
   const auto one = run(1), two = run(2);
   CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(S)) == 0);
+}
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels' forces and energy", "[tissue][skin]",
+                   float, double) {
+  using S = TestType;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  // a box away from the origin (rest offsets with rounding), every element's k and d its own,
+  // masses unequal, two points attached; turned, stretched, noisy, moving
+  sinew::SkinSpec<S> spec =
+      sinew::model::box_lattice<S>(7, 5, 4, S(0.01), 1, 0, S(0.002), vec3(S(0.3), S(-0.2), S(0.1)));
+  for (std::size_t e = 0; e < spec.elements.size(); ++e)
+    spec.stiffness[e] = S(100) * S(1 + e % 7), spec.damping[e] = S(0.1) * S(1 + e % 5);
+  for (std::size_t i = 0; i < spec.mass.size(); ++i) spec.mass[i] = S(0.001) * S(1 + i % 3);
+  spec.attached = {{0, 0}, {0, 5}};
+  sinew::SkinSpec<S> general_spec = spec;
+  general_spec.grid_kernels = false;
+  sinew::ShapeMatchingSkin<S> grid(spec), general(general_spec);
+  REQUIRE(grid.uses_grid());
+  REQUIRE_FALSE(general.uses_grid());
+  const sinew::index n = grid.point_count();
+  std::vector<S> q(3 * n), v(3 * n), a_grid(3 * n), a_general(3 * n);
+  const sinew::Pose<S> root{};
+  grid.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+  general.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+  const Eigen::Matrix<S, 3, 3> T =
+      Eigen::AngleAxis<S>(S(0.7), vec3(1, 2, 3).normalized()).toRotationMatrix() * vec3(S(1.2), 1, 1).asDiagonal();
+  auto x = sinew::points_in_blocks(q.data(), n);
+  auto vel = sinew::points_in_blocks(v.data(), n);
+  for (sinew::index i = 0; i < n; ++i) {
+    const S t = S(i);
+    x.set(i, vec3(T * spec.points[i] + S(0.001) * vec3(std::sin(t), std::cos(3 * t), std::sin(5 * t))));
+    vel.set(i, S(0.1) * vec3(std::cos(2 * t), std::sin(7 * t), std::cos(11 * t)));
+  }
+  const sinew::Points<const S> cx = sinew::points_in_blocks<const S>(q.data(), n),
+                               cv = sinew::points_in_blocks<const S>(v.data(), n);
+  const vec3 g(0, 0, S(-9.81));
+  for (int k = 0; k < 3; ++k) {  // three warm-started evaluations
+    grid.accelerations(sinew::Serial{}, S(0), cx, cv, sinew::points_in_blocks(a_grid.data(), n), g);
+    general.accelerations(sinew::Serial{}, S(0), cx, cv, sinew::points_in_blocks(a_general.data(), n), g);
+  }
+  // both form point i's force from the same terms, each at most k_e (|x| + |r|) + d_e |v| with
+  // |r| < |x| here, summed in another order (b + M r against k (c + R r) + d v-bar) with the first
+  // cell's rest offsets, within 32 eps of every cell's: each sum rounds by at most 16 eps of its
+  // terms' magnitudes, 2 (K_i X + D_i V) (X, V the largest coordinate and speed), so the two
+  // accelerations differ by at most 64 eps w_i (K_i X + D_i V), w_i = share_i / m_i
+  S X = 0, V = 0;
+  for (sinew::index i = 0; i < 3 * n; ++i) X = std::max(X, std::abs(q[i])), V = std::max(V, std::abs(v[i]));
+  const auto ap = sinew::points_in_blocks<const S>(a_grid.data(), n),
+             bp = sinew::points_in_blocks<const S>(a_general.data(), n);
+  S worst = 0;
+  for (sinew::index i = 0; i < n; ++i) {
+    S K = 0, D = 0, count = 0;
+    for (std::size_t e = 0; e < spec.elements.size(); ++e)
+      for (sinew::index p : spec.elements[e])
+        if (p == i) K += spec.stiffness[e], D += spec.damping[e], ++count;
+    const S w = grid.inverse_mass()[std::size_t(i)] / count;
+    const S bound = 64 * std::numeric_limits<S>::epsilon() * w * (K * X + D * V);
+    worst =
+        std::max(worst, (ap.get(i) - bp.get(i)).cwiseAbs().maxCoeff() / std::max(bound, std::numeric_limits<S>::min()));
+    if (w == 0) CHECK(ap.get(i) == g);  // an attached point feels gravity only, in both
+  }
+  CHECK(worst <= 1);
+  // the rotations agree, and so does the energy (its elastic part sums k_e |g - x|^2 / |E|)
+  S turn = 0;
+  for (sinew::index e = 0; e < grid.element_count(); ++e)
+    turn = std::max(turn, grid.rotation(e).angularDistance(general.rotation(e)));
+  CHECK(turn <= 64 * std::numeric_limits<S>::epsilon());
+  const auto eg = grid.energy(sinew::Serial{}, cx, cv, g), eh = general.energy(sinew::Serial{}, cx, cv, g);
+  CHECK(eg.elastic == Approx(eh.elastic).epsilon(64 * std::numeric_limits<S>::epsilon()));
+}
+
+TEST_CASE("ShapeMatchingSkin: the grid kernels take box lattices only", "[tissue][skin]") {
+  using S = double;
+  auto spec = box<S>(5, 4, 3, 0.01, 50, 0.05);
+  CHECK(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  SECTION("turned off") {
+    spec.grid_kernels = false;
+    CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  }
+  SECTION("a rest point off the grid by more than rounding") {
+    spec.points[std::size_t(5 * 4 + 5 + 1)].x() += 1e-6;  // an inner point: its 8 cells' offsets differ
+    CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  }
+  SECTION("a rest point off the grid by rounding") {
+    auto& p = spec.points[std::size_t(5 * 4 + 5 + 1)].x();
+    p = std::nextafter(p, 1.0);
+    CHECK(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  }
+  SECTION("elements in another order") {
+    std::swap(spec.elements[0], spec.elements[1]);
+    CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  }
+  SECTION("a cell left out") {
+    spec.elements.pop_back(), spec.stiffness.pop_back(), spec.damping.pop_back();
+    CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
+  }
+  SECTION("a layered lattice") {
+    std::vector<std::vector<Eigen::Vector3d>> inner(3), outer(3);
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 8; ++k) {
+        const double t = 2 * M_PI * k / 8;
+        inner[r].push_back({0.02 * std::cos(t), 0.02 * std::sin(t), -0.01 * r});
+        outer[r].push_back({0.04 * std::cos(t), 0.04 * std::sin(t), -0.01 * r});
+      }
+    auto layered = sinew::model::layered_lattice<S>(inner, outer, 2);
+    layered.stiffness.assign(layered.elements.size(), 50);
+    layered.damping.assign(layered.elements.size(), 0.05);
+    layered.mass.assign(layered.points.size(), 0.01);
+    CHECK_FALSE(sinew::ShapeMatchingSkin<S>(layered).uses_grid());
+  }
 }
 
 TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that names them", "[tissue][skin][input]") {

@@ -164,3 +164,154 @@ struct PointGoalAccel : PointGoalAccelArgs<S> {
 };
 
 }  // namespace sinew::kernels
+
+namespace sinew::kernels {
+
+/// Corner l of a box-lattice cell in ShapeMatchingSkin's corner order (model::box_lattice) has the
+/// steps (a, b, c) in {0, 1} along x, y and z: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then the same at c = 1.
+SINEW_HD SINEW_INLINE constexpr int grid_step_x(int l) { return (l ^ (l >> 1)) & 1; }
+SINEW_HD SINEW_INLINE constexpr int grid_step_y(int l) { return (l >> 1) & 1; }
+SINEW_HD SINEW_INLINE constexpr int grid_step_z(int l) { return l >> 2; }
+
+/// The index offset of corner l from a cell's first corner, for nx points per row and nxy per layer.
+SINEW_HD SINEW_INLINE constexpr index grid_offset(int l, index nx, index nxy) {
+  return index(grid_step_x(l)) + nx * grid_step_y(l) + nxy * grid_step_z(l);
+}
+
+/// The corner with the steps (1 - a, 1 - b, 1 - c) of corner l's (a, b, c): flipping bits 1 and 2
+/// flips all three steps.
+SINEW_HD SINEW_INLINE constexpr int grid_mirror(int l) { return l ^ 6; }
+
+/// The fit and gather of ElementFit / PointGoalAccel for a box lattice (nx * ny * nz points in
+/// x-fastest order, one element per cell, every cell with the same rest offsets r_l). The
+/// structure replaces the per-slot arrays: a cell's corners are its first corner plus
+/// grid_offset(l), and the cell data live in a padded array in which the cell whose first corner
+/// is point p sits at p + nx * ny + nx + 1, so that point p's (up to) eight cells sit at
+/// p + grid_offset(l) for every l, with zero cells (k = d = 0) wherever a point has no cell.
+/// The cell data are what the gather needs: M = k R and b = k c + d v-bar, so that a point gathers
+/// \f[ \sum_{e \ni i} P_{e,i} = \sum_{e \ni i} \left( b_e + M_e\, r_{l(e, i)} \right), \f]
+/// the same sum as PointGoalAccel's (Mueller et al. 2005, Eq. 3, with the paper's per-element k).
+template <class S>
+struct GridFitArgs {
+  const S* x;
+  const S* y;
+  const S* z;
+  const S* vx;
+  const S* vy;
+  const S* vz;
+  index nx;                ///< points per row
+  index nxy;               ///< points per layer
+  index cells;             ///< the padded cell array's length: the plane stride of q and goal
+  S rx[element_vertices];  ///< rest offset of corner l from the cell's centroid, every cell's
+  S ry[element_vertices];
+  S rz[element_vertices];
+  const S* k;        ///< per padded cell [N/m]; 0 where there is no cell
+  const S* damping;  ///< per padded cell [N s/m]; 0 where there is no cell
+  S* q;              ///< 4 planes: the rotation (w, x, y, z) per padded cell, warm start in, fit out
+  S* goal;           ///< 12 planes: k R (row-major), then k c + d v-bar, per padded cell
+  int iterations;
+};
+
+/// One thread per cell, named by its first corner p in [0, grid_fit_count): the cells whose first
+/// corner lies on a row's or a layer's last line are no cells; with k = d = 0 and the moment
+/// matrix masked to zero they write zeros (and keep their rotation), so the loop has no branch.
+template <class S, int FixedIterations = 0>
+struct GridFit : GridFitArgs<S> {
+  SINEW_HD SINEW_INLINE void operator()(index p) const {
+    const GridFitArgs<S>& f = *this;
+    constexpr int L = element_vertices;
+    const index c = p + f.nxy + f.nx + 1;
+    S px[L], py[L], pz[L];
+    S sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index i = p + grid_offset(l, f.nx, f.nxy);
+      px[l] = f.x[i], py[l] = f.y[i], pz[l] = f.z[i];
+      sx += px[l], sy += py[l], sz += pz[l];
+      ux += f.vx[i], uy += f.vy[i], uz += f.vz[i];
+    }
+    const S inv = S(1) / S(L);
+    sx *= inv, sy *= inv, sz *= inv, ux *= inv, uy *= inv, uz *= inv;
+    const S ke = f.k[c], de = f.damping[c], real = ke > 0 ? S(1) : S(0);
+    S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const S dx = real * (px[l] - sx), dy = real * (py[l] - sy), dz = real * (pz[l] - sz);
+      const S r0 = f.rx[l], r1 = f.ry[l], r2 = f.rz[l];
+      a[0] += dx * r0, a[1] += dx * r1, a[2] += dx * r2;
+      a[3] += dy * r0, a[4] += dy * r1, a[5] += dy * r2;
+      a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
+    }
+    const index n = f.cells;
+    S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
+    if constexpr (FixedIterations > 0) {
+      SINEW_UNROLL
+      for (int it = 0; it < FixedIterations; ++it) rotation_step(a, w, qi, qj, qk);
+    } else {
+      for (int it = 0; it < f.iterations; ++it) rotation_step(a, w, qi, qj, qk);
+    }
+    f.q[c] = w, f.q[n + c] = qi, f.q[2 * n + c] = qj, f.q[3 * n + c] = qk;
+    S R[9];
+    quaternion_matrix(w, qi, qj, qk, R);
+    SINEW_UNROLL
+    for (int j = 0; j < 9; ++j) f.goal[j * n + c] = ke * R[j];
+    f.goal[9 * n + c] = ke * sx + de * ux;
+    f.goal[10 * n + c] = ke * sy + de * uy;
+    f.goal[11 * n + c] = ke * sz + de * uz;
+  }
+};
+
+/// The gather for a box lattice: point i sums b + M r over its cells, at i + grid_offset(l), in
+/// which it is corner grid_mirror(l), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
+template <class S>
+struct GridGoalAccelArgs {
+  const S* x;
+  const S* y;
+  const S* z;
+  const S* vx;
+  const S* vy;
+  const S* vz;
+  index nx;
+  index nxy;
+  index cells;
+  S rx[element_vertices];
+  S ry[element_vertices];
+  S rz[element_vertices];
+  const S* goal;  ///< GridFit's 12 planes
+  const S* k_sum;
+  const S* d_sum;
+  const S* share;
+  const S* inv_mass;
+  S* ax;
+  S* ay;
+  S* az;
+  S gx, gy, gz;
+};
+
+template <class S>
+struct GridGoalAccel : GridGoalAccelArgs<S> {
+  SINEW_HD SINEW_INLINE void operator()(index i) const {
+    const GridGoalAccelArgs<S>& a = *this;
+    const index n = a.cells;
+    S fx = 0, fy = 0, fz = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < element_vertices; ++l) {
+      const index c = i + grid_offset(l, a.nx, a.nxy);
+      const int m = grid_mirror(l);
+      const S r0 = a.rx[m], r1 = a.ry[m], r2 = a.rz[m];
+      fx += a.goal[9 * n + c] + a.goal[c] * r0 + a.goal[n + c] * r1 + a.goal[2 * n + c] * r2;
+      fy += a.goal[10 * n + c] + a.goal[3 * n + c] * r0 + a.goal[4 * n + c] * r1 + a.goal[5 * n + c] * r2;
+      fz += a.goal[11 * n + c] + a.goal[6 * n + c] * r0 + a.goal[7 * n + c] * r1 + a.goal[8 * n + c] * r2;
+    }
+    const S K = a.k_sum[i], D = a.d_sum[i];
+    fx -= K * a.x[i] + D * a.vx[i];
+    fy -= K * a.y[i] + D * a.vy[i];
+    fz -= K * a.z[i] + D * a.vz[i];
+    const S w = a.inv_mass[i] * a.share[i];
+    a.ax[i] = w * fx + a.gx;
+    a.ay[i] = w * fy + a.gy;
+    a.az[i] = w * fz + a.gz;
+  }
+};
+
+}  // namespace sinew::kernels

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,10 @@ struct SkinSpec {
   /// rest pose. The inner boundary of the fat is attached this way.
   std::vector<std::pair<index, index>> attached;
   int iterations = 3;  ///< rotation-fit iterations per evaluation (warm-started)
+  /// A box lattice (model::box_lattice's numbering, every cell with the same rest offsets) is fitted
+  /// by the grid kernels, which keep no per-slot index or rest offset (kernels::GridFit); false
+  /// keeps the general kernels for it too (the same forces to rounding).
+  bool grid_kernels = true;
   /// Optional, for display only: the quads of the outer skin (point indices, counter-clockwise
   /// seen from outside). Empty: a viewer draws every boundary face of the lattice.
   std::vector<std::array<index, 4>> surface;
@@ -142,10 +147,13 @@ class ShapeMatchingSkin {
     }
     inv_mass_.resize(static_cast<std::size_t>(np));
     for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
+    if (spec_.grid_kernels) set_up_grid();
   }
 
   index point_count() const { return static_cast<index>(spec_.points.size()); }
   index element_count() const { return static_cast<index>(spec_.elements.size()); }
+  /// Whether accelerations() runs the grid kernels (a box lattice, SkinSpec::grid_kernels).
+  bool uses_grid() const { return !cell_.empty(); }
   const SkinSpec<S>& spec() const { return spec_; }
 
   /// Checks the attachments against the skeleton.
@@ -187,6 +195,10 @@ class ShapeMatchingSkin {
     static_assert(!runs_on_device_v<Exec>,
                   "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
                   "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
+    if (uses_grid()) {
+      grid_accelerations(exec, x, v, a, g);
+      return;
+    }
     // the common counts as constants, so that both loops vectorise
     const kernels::ElementFit<S> fit = fit_kernel(x, v);
     switch (spec_.iterations) {
@@ -224,6 +236,26 @@ class ShapeMatchingSkin {
     k.iterations = spec_.iterations;
     return k;
   }
+  /// The grid kernels (uses_grid() only): the fit runs over [0, grid_fit_count()), the gather over the points.
+  kernels::GridFit<S> grid_fit_kernel(Points<const S> x, Points<const S> v) const {
+    kernels::GridFit<S> k;
+    grid_common(k, x, v);
+    k.k = grid_k_.data(), k.damping = grid_d_.data(), k.q = grid_q_.data(), k.goal = grid_goal_.data();
+    k.iterations = spec_.iterations;
+    return k;
+  }
+  kernels::GridGoalAccel<S> grid_goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    kernels::GridGoalAccel<S> k;
+    grid_common(k, x, v);
+    k.goal = grid_goal_.data();
+    k.k_sum = k_sum_.data(), k.d_sum = d_sum_.data(), k.share = share_.data(), k.inv_mass = inv_mass_.data();
+    k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
+    return k;
+  }
+  /// The grid fit's thread count: every point that is a cell's first corner, less the last row
+  /// of the last layer of cells (no cells, and their corners would lie past the last point).
+  index grid_fit_count() const { return grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1; }
+
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
     kernels::PointGoalAccel<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
@@ -285,12 +317,12 @@ class ShapeMatchingSkin {
     const index ne = element_count();
     const index* verts = verts_.data();
     const S *rx = rx_.data(), *ry = ry_.data(), *rz = rz_.data(), *share = share_.data(), *k = spec_.stiffness.data();
-    const S *qw = qw_.data(), *qx = qx_.data(), *qy = qy_.data(), *qz = qz_.data();
+    const RotationStore q = rotations();
     e.elastic = reduce(exec, ne, S(0), [=](index el) {
       vec3 c = vec3::Zero();
       for (int l = 0; l < nv; ++l) c += x.get(verts[l * ne + el]);
       c /= S(nv);
-      const Eigen::Matrix<S, 3, 3> R = Eigen::Quaternion<S>(qw[el], qx[el], qy[el], qz[el]).toRotationMatrix();
+      const Eigen::Matrix<S, 3, 3> R = q.get(el).toRotationMatrix();
       S sum = 0;
       for (int l = 0; l < nv; ++l) {
         const index s = l * ne + el;
@@ -301,10 +333,11 @@ class ShapeMatchingSkin {
     return e;
   }
 
-  /// Nanoseconds of one thread per force evaluation: 35 ns a point, the fit and the gather measured in cache here
-  /// (bench_tissue, 33-41 ns a point at 1k-10k points; docs/benchmarks.md). A Scene sums it to choose serial or
-  /// parallel passes.
-  double work_ns() const { return 35.0 * double(point_count()); }
+  /// Nanoseconds of one thread per force evaluation: 35 ns a point with the general kernels, 20 with
+  /// the grid kernels, the fit and the gather measured in cache here (bench_tissue, double: 33-41
+  /// and 21-24 ns a point at 1k-10k points; docs/benchmarks.md). A Scene sums it to choose serial
+  /// or parallel passes.
+  double work_ns() const { return (uses_grid() ? 20.0 : 35.0) * double(point_count()); }
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
   S energy_scale() const {
@@ -345,9 +378,98 @@ class ShapeMatchingSkin {
   const std::vector<S>& inverse_mass() const { return inv_mass_; }
 
   /// Rotation of element e from the last evaluation.
-  Eigen::Quaternion<S> rotation(index e) const { return {qw_[e], qx_[e], qy_[e], qz_[e]}; }
+  Eigen::Quaternion<S> rotation(index e) const { return rotations().get(e); }
 
  private:
+  /// Where the element rotations of the kernels in use are: per element, or per padded cell.
+  struct RotationStore {
+    const S *w, *x, *y, *z;
+    const index* cell;  ///< element -> padded cell (grid), or null
+    Eigen::Quaternion<S> get(index e) const {
+      const index i = cell ? cell[e] : e;
+      return {w[i], x[i], y[i], z[i]};
+    }
+  };
+  RotationStore rotations() const {
+    if (!uses_grid()) return {qw_.data(), qx_.data(), qy_.data(), qz_.data(), nullptr};
+    const S* q = grid_q_.data();
+    const index n = grid_cells_;
+    return {q, q + n, q + 2 * n, q + 3 * n, cell_.data()};
+  }
+
+  /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
+  /// (i, j, l) of e = i + (nx - 1) (j + (ny - 1) l), with the corners first + grid_offset, and every
+  /// cell's rest offsets lie within rounding of the first cell's (32 machine epsilons of the
+  /// largest coordinate, the rounding of the offsets themselves). Otherwise it leaves the
+  /// general kernels in use.
+  void set_up_grid() {
+    const index np = point_count(), ne = element_count();
+    const auto& first = spec_.elements[0];
+    const index nx = first[3], nxy = first[4];
+    if (first[0] != 0 || nx < 2 || nxy < 2 * nx || nxy % nx != 0 || np % nxy != 0) return;
+    const index ny = nxy / nx, nz = np / nxy;
+    if (nz < 2 || ne != (nx - 1) * (ny - 1) * (nz - 1)) return;
+    for (index e = 0; e < ne; ++e) {
+      const index i = e % (nx - 1), j = (e / (nx - 1)) % (ny - 1), l = e / ((nx - 1) * (ny - 1));
+      const index corner = i + nx * (j + ny * l);
+      for (int c = 0; c < nv; ++c)
+        if (spec_.elements[static_cast<std::size_t>(e)][static_cast<std::size_t>(c)] !=
+            corner + kernels::grid_offset(c, nx, nxy))
+          return;
+    }
+    S scale = 0;
+    for (const vec3& p : spec_.points) scale = std::max(scale, p.cwiseAbs().maxCoeff());
+    const S tol = S(32) * std::numeric_limits<S>::epsilon() * scale;
+    for (index e = 0; e < ne; ++e)
+      for (int l = 0; l < nv; ++l) {
+        const auto k = static_cast<std::size_t>(l * ne + e), k0 = static_cast<std::size_t>(l * ne);
+        if (std::abs(rx_[k] - rx_[k0]) > tol || std::abs(ry_[k] - ry_[k0]) > tol || std::abs(rz_[k] - rz_[k0]) > tol)
+          return;
+      }
+    grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = nxy * (nz + 2);
+    for (int l = 0; l < nv; ++l) {
+      const auto k0 = static_cast<std::size_t>(l * ne);
+      grid_rx_[l] = rx_[k0], grid_ry_[l] = ry_[k0], grid_rz_[l] = rz_[k0];
+    }
+    const auto cells = static_cast<std::size_t>(grid_cells_);
+    grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0);
+    grid_q_.assign(4 * cells, 0);
+    std::fill(grid_q_.begin(), grid_q_.begin() + grid_cells_, S(1));  // identity rotations
+    cell_.resize(static_cast<std::size_t>(ne));
+    for (index e = 0; e < ne; ++e) {
+      const index c = spec_.elements[static_cast<std::size_t>(e)][0] + nxy + nx + 1;
+      cell_[static_cast<std::size_t>(e)] = c;
+      grid_k_[static_cast<std::size_t>(c)] = spec_.stiffness[static_cast<std::size_t>(e)];
+      grid_d_[static_cast<std::size_t>(c)] = spec_.damping[static_cast<std::size_t>(e)];
+    }
+  }
+
+  template <class K>
+  void grid_common(K& k, Points<const S> x, Points<const S> v) const {
+    k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
+    k.nx = grid_nx_, k.nxy = grid_nxy_, k.cells = grid_cells_;
+    for (int l = 0; l < nv; ++l) k.rx[l] = grid_rx_[l], k.ry[l] = grid_ry_[l], k.rz[l] = grid_rz_[l];
+  }
+
+  template <class Exec>
+  void grid_accelerations(const Exec& exec, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    const kernels::GridFit<S> fit = grid_fit_kernel(x, v);
+    switch (spec_.iterations) {
+      case 1:
+        for_each(exec, grid_fit_count(), kernels::GridFit<S, 1>{fit});
+        break;
+      case 2:
+        for_each(exec, grid_fit_count(), kernels::GridFit<S, 2>{fit});
+        break;
+      case 3:
+        for_each(exec, grid_fit_count(), kernels::GridFit<S, 3>{fit});
+        break;
+      default:
+        for_each(exec, grid_fit_count(), fit);
+    }
+    for_each(exec, point_count(), grid_goal_kernel(x, v, a, g));
+  }
+
   SkinSpec<S> spec_;
   // per slot (8 per element, slot-major): point index and rest offset
   std::vector<index> verts_;
@@ -362,6 +484,14 @@ class ShapeMatchingSkin {
   mutable std::vector<S> px_, py_, pz_;
   std::vector<S> inv_mass_, rest_volume_;
   BoneAttachments<S> attached_;
+  // the grid kernels' data (uses_grid() only): per padded cell k, d, the rotation (4 planes) and
+  // the goal data M = k R, b = k c + d v-bar (12 planes); each element's padded cell; the shared
+  // rest offsets
+  index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0;
+  S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
+  std::vector<S> grid_k_, grid_d_;
+  mutable std::vector<S> grid_q_, grid_goal_;
+  std::vector<index> cell_;
 };
 
 }  // namespace sinew
