@@ -1,9 +1,10 @@
-// GPU benchmark: the CPU benchmarks' kernels (spring chain, rotation fit, goal gather, the
-// symplectic update) through the Cuda policy, ns per element from 1M to 10M points, with a
+// GPU benchmark: the CPU benchmarks' kernels (spring chain, rotation fit, goal gather, the grid
+// kernels' fit and gather, the symplectic update) through the Cuda policy, ns per element from 1M to 10M points, with a
 // device triad (a = b + s c) for the fraction of the card's memory bandwidth each reaches.
 // Timed with CUDA events around 20 launches (manual time); without a GPU it says so and exits 77.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -104,6 +105,10 @@ struct DeviceLattice {
   DeviceBuffer<S> x, y, z, vx, vy, vz, rx, ry, rz, k, d, qw, qx, qy, qz, cx, cy, cz, px, py, pz, ksum, dsum, share, inv,
       ax, ay, az;
   DeviceBuffer<index> verts, slot;
+  // the grid kernels' arrays for the same cells (kernels::GridFit): per padded cell k, d, the
+  // rotation (4 planes) and the goal data (12 planes)
+  index cells;
+  DeviceBuffer<S> gk, gd, gq, goal;
 
   explicit DeviceLattice(index nz_) : nz(nz_), points(nx * ny * nz_), elements((nx - 1) * (ny - 1) * (nz_ - 1)) {
     const S h = S(0.01);
@@ -144,6 +149,16 @@ struct DeviceLattice {
     inv = filled<S>(points, S(1000), 0);
     ax = DeviceBuffer<S>(points), ay = DeviceBuffer<S>(points), az = DeviceBuffer<S>(points);
     verts = DeviceBuffer<index>(hv), slot = DeviceBuffer<index>(hs);
+    cells = nx * ny * (nz + 2);
+    std::vector<S> hgk(static_cast<std::size_t>(cells), 0), hgd(hgk.size(), 0), hgq(4 * hgk.size(), 0);
+    std::fill(hgq.begin(), hgq.begin() + cells, S(1));
+    for (index l = 0; l + 1 < nz; ++l)
+      for (index j = 0; j + 1 < ny; ++j)
+        for (index i = 0; i + 1 < nx; ++i) {
+          const auto c = std::size_t(id(i, j, l) + nx * ny + nx + 1);
+          hgk[c] = 100, hgd[c] = S(0.1);
+        }
+    gk = DeviceBuffer<S>(hgk), gd = DeviceBuffer<S>(hgd), gq = DeviceBuffer<S>(hgq), goal = filled<S>(12 * cells, 0, 0);
   }
 
   sinew::kernels::ElementFit<S, 3> fit() {
@@ -160,6 +175,32 @@ struct DeviceLattice {
     g.x = x.data(), g.y = y.data(), g.z = z.data(), g.vx = vx.data(), g.vy = vy.data(), g.vz = vz.data();
     g.points = points, g.entries = 8, g.slot = slot.data(), g.pull_x = px.data(), g.pull_y = py.data(),
     g.pull_z = pz.data(), g.k_sum = ksum.data(), g.d_sum = dsum.data(), g.share = share.data(), g.inv_mass = inv.data(),
+    g.ax = ax.data(), g.ay = ay.data(), g.az = az.data(), g.gx = 0, g.gy = 0, g.gz = S(-9.81);
+    return g;
+  }
+
+  template <class K>
+  void grid_common(K& g) {
+    const S h = S(0.01);
+    g.x = x.data(), g.y = y.data(), g.z = z.data(), g.vx = vx.data(), g.vy = vy.data(), g.vz = vz.data();
+    g.nx = nx, g.nxy = nx * ny, g.cells = cells;
+    for (int c = 0; c < 8; ++c)
+      g.rx[c] = h * (S(sinew::kernels::grid_step_x(c)) - S(0.5)),
+      g.ry[c] = h * (S(sinew::kernels::grid_step_y(c)) - S(0.5)),
+      g.rz[c] = h * (S(sinew::kernels::grid_step_z(c)) - S(0.5));
+  }
+  sinew::kernels::GridFit<S, 3> grid_fit() {
+    sinew::kernels::GridFit<S, 3> f;
+    grid_common(f);
+    f.k = gk.data(), f.damping = gd.data(), f.q = gq.data(), f.goal = goal.data(), f.iterations = 3;
+    return f;
+  }
+  /// GridFit's threads: every cell's first corner, less the last row of the last cell layer.
+  index grid_fit_count() const { return nx * ny * (nz - 1) - nx - 1; }
+  sinew::kernels::GridGoalAccel<S> grid_gather() {
+    sinew::kernels::GridGoalAccel<S> g;
+    grid_common(g);
+    g.goal = goal.data(), g.k_sum = ksum.data(), g.d_sum = dsum.data(), g.share = share.data(), g.inv_mass = inv.data(),
     g.ax = ax.data(), g.ay = ay.data(), g.az = az.data(), g.gx = 0, g.gy = 0, g.gz = S(-9.81);
     return g;
   }
@@ -195,6 +236,25 @@ void BM_CudaGoalGather(benchmark::State& st) {
 }
 
 template <class S>
+void BM_CudaGridFit(benchmark::State& st) {
+  DeviceLattice<S>& l = lattice<S>(st.range(0));
+  const auto fit = l.grid_fit();
+  // per cell, each array once: x and v (its neighbours' from cache), k, d, q in and out, 12 goal values out
+  const double bytes = (6 + 2 + 8 + 12) * double(sizeof(S));
+  timed(st, l.grid_fit_count(), bytes, [&] { for_each(sinew::Cuda{}, l.grid_fit_count(), fit); });
+}
+
+template <class S>
+void BM_CudaGridGather(benchmark::State& st) {
+  DeviceLattice<S>& l = lattice<S>(st.range(0));
+  for_each(sinew::Cuda{}, l.grid_fit_count(), l.grid_fit());
+  const auto gather = l.grid_gather();
+  // per point, each array once: x, v, the 12 goal values of its cell, K, D, share, 1/m, a out
+  const double bytes = (6 + 12 + 4 + 3) * double(sizeof(S));
+  timed(st, l.points, bytes, [&] { for_each(sinew::Cuda{}, l.points, gather); });
+}
+
+template <class S>
 void BM_CudaSymplecticUpdate(benchmark::State& st) {
   const index n = st.range(0) << 20, dofs = 3 * n;  // points, 3 dofs each
   DeviceBuffer<S> q = filled<S>(dofs, 0, S(1e-3)), v = filled<S>(dofs, 0, S(1e-3)), a = filled<S>(dofs, 1, S(1e-3));
@@ -218,6 +278,10 @@ BENCHMARK_TEMPLATE(BM_CudaElementFit, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaElementFit, double)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaGoalGather, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaGoalGather, double)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaGridFit, float)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaGridFit, double)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaGridGather, float)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaGridGather, double)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, double)->Apply(sizes);
 
