@@ -60,13 +60,6 @@ inline int thread_count(const OpenMP& p) {
 /// Thread t's share [begin, end) of n indices split over T threads.
 inline index share_begin(index n, int t, int T) { return n * index(t) / index(T); }
 
-/// Runs k(i) for i in [begin, end) on the calling thread.
-template <class Kernel>
-inline void run_range(const Kernel& k, index begin, index end) {
-  SINEW_SIMD_LOOP
-  for (index i = begin; i < end; ++i) k(i);
-}
-
 /// Thread t's part of a pass over the flat state `l`: its share of each tissue's x, y and z blocks, then its share
 /// of the rest.
 template <class Kernel>

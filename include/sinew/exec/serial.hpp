@@ -9,13 +9,21 @@ namespace sinew {
 /// Runs every kernel in order on the calling thread.
 struct Serial {};
 
+namespace detail {
+/// Runs k(i) for i in [begin, end) on the calling thread: Serial's loop, and each OpenMP thread's over its share.
+template <class Kernel>
+inline void run_range(const Kernel& k, index begin, index end) {
+  SINEW_SIMD_LOOP
+  for (index i = begin; i < end; ++i) k(i);
+}
+}  // namespace detail
+
 /// Calls `kernel(i)` for i in [0, n), in order.
 template <class Kernel>
 inline void for_each(const Serial&, index n, const Kernel& kernel) {
   // a local copy keeps the kernel's pointers in registers; iterations are independent
   const Kernel k = kernel;
-  SINEW_SIMD_LOOP
-  for (index i = 0; i < n; ++i) k(i);
+  detail::run_range(k, 0, n);
 }
 
 /// Sums `term(i)` over i in [0, n) in fixed blocks, so that the result does not depend on the

@@ -215,6 +215,10 @@ struct GridFitArgs {
 /// One thread per cell, named by its first corner p in [0, grid_fit_count): the cells whose first
 /// corner lies on a row's or a layer's last line are no cells; with k = d = 0 and the moment
 /// matrix masked to zero they write zeros (and keep their rotation), so the loop has no branch.
+/// The moment matrix is taken about the first corner, A = sum_l (x_l - x_0) r_l^T, which is
+/// ElementFit's sum_l (x_l - c) r_l^T because the offsets sum to zero (to rounding: their sum,
+/// about 8 eps |x|, times |c - x_0| < h is of the size of the positions' own rounding, eps |x|,
+/// times the 8 offsets of size h / 2); it saves the centroid's subtraction before the products.
 template <class S, int FixedIterations = 0>
 struct GridFit : GridFitArgs<S> {
   SINEW_HD SINEW_INLINE void operator()(index p) const {
@@ -236,12 +240,14 @@ struct GridFit : GridFitArgs<S> {
     S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     SINEW_UNROLL
     for (int l = 0; l < L; ++l) {
-      const S dx = real * (px[l] - sx), dy = real * (py[l] - sy), dz = real * (pz[l] - sz);
+      const S dx = px[l] - px[0], dy = py[l] - py[0], dz = pz[l] - pz[0];
       const S r0 = f.rx[l], r1 = f.ry[l], r2 = f.rz[l];
       a[0] += dx * r0, a[1] += dx * r1, a[2] += dx * r2;
       a[3] += dy * r0, a[4] += dy * r1, a[5] += dy * r2;
       a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
     }
+    SINEW_UNROLL
+    for (int j = 0; j < 9; ++j) a[j] *= real;
     const index n = f.cells;
     S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
     if constexpr (FixedIterations > 0) {
