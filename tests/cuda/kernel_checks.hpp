@@ -408,11 +408,14 @@ void compare_grid_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& ski
                                hv = sinew::points_in_blocks<const S>(vel.data(), np);
   const Eigen::Matrix<S, 3, 1> g(0, 0, S(-9.81));
   std::vector<S> general(std::size_t(3 * np)), ax(std::size_t(3 * np));
-  // the general kernels from the identity, as the grid's rotations start
-  const sinew::kernels::ElementFit<S> fit = skin.fit_kernel(hx, hv);
+  // the general kernels of the same lattice (a grid skin keeps none of their arrays), from the
+  // identity, as the grid's rotations start
+  sinew::SkinSpec<S> general_spec = skin.spec();
+  general_spec.grid_kernels = false;
+  const sinew::ShapeMatchingSkin<S> general_skin(general_spec);
+  const sinew::kernels::ElementFit<S> fit = general_skin.fit_kernel(hx, hv);
   const sinew::kernels::PointGoalAccel<S> gather =
-      skin.goal_kernel(hx, hv, sinew::points_in_blocks<S>(general.data(), np), g);
-  for (index e = 0; e < ne; ++e) fit.qw[e] = 1, fit.qx[e] = fit.qy[e] = fit.qz[e] = 0;
+      general_skin.goal_kernel(hx, hv, sinew::points_in_blocks<S>(general.data(), np), g);
   const sinew::kernels::ElementFit<S, 3> general_fit{fit};
   for (index e = 0; e < ne; ++e) general_fit(e);
   for (index i = 0; i < np; ++i) gather(i);
@@ -455,7 +458,10 @@ template <class Device, class S>
 void check_shape_matching(const Device& dev) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   sinew::SkinSpec<S> spec = sinew::model::box_lattice<S>(9, 7, 5, S(0.01), S(400), S(0.5), S(0.002));
-  sinew::ShapeMatchingSkin<S> skin(spec);
+  sinew::ShapeMatchingSkin<S> skin(spec);  // the grid kernels
+  sinew::SkinSpec<S> general_spec = spec;
+  general_spec.grid_kernels = false;
+  const sinew::ShapeMatchingSkin<S> general(general_spec);
   const index np = skin.point_count();
   std::mt19937 rng(5);
   const Eigen::Matrix<S, 3, 3> T =
@@ -467,7 +473,7 @@ void check_shape_matching(const Device& dev) {
     const vec3 p = T * spec.points[std::size_t(i)];
     for (int c = 0; c < 3; ++c) x[std::size_t(c * np + i)] = p(c) + noise[std::size_t(3 * i + c)];
   }
-  compare_skin(dev, skin, x, vel, "shape matching");
+  compare_skin(dev, general, x, vel, "shape matching");
   compare_grid_skin(dev, skin, x, vel, "shape matching");
 }
 

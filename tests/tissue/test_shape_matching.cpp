@@ -190,6 +190,18 @@ TEST_CASE("ShapeMatchingSkin: the grid kernels take box lattices only", "[tissue
     spec.grid_kernels = false;
     CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());
   }
+  SECTION("each skin offers only the kernels it keeps arrays for") {
+    const sinew::index n = spec.points.size();
+    std::vector<S> q(std::size_t(3 * n)), a(q.size());
+    const auto x = sinew::points_in_blocks<const S>(q.data(), n);
+    const sinew::ShapeMatchingSkin<S> grid(spec);
+    CHECK_THROWS_WITH(grid.fit_kernel(x, x), Catch::Contains("runs the grid kernels, not the general ones"));
+    CHECK_THROWS_WITH(grid.goal_kernel(x, x, sinew::points_in_blocks(a.data(), n), Eigen::Vector3d::Zero()),
+                      Catch::Contains("runs the grid kernels, not the general ones"));
+    spec.grid_kernels = false;
+    const sinew::ShapeMatchingSkin<S> general(spec);
+    CHECK_THROWS_WITH(general.grid_fit_kernel(x, x), Catch::Contains("runs the general kernels, not the grid ones"));
+  }
   SECTION("a rest point off the grid by more than rounding") {
     spec.points[std::size_t(5 * 4 + 5 + 1)].x() += 1e-6;  // an inner point: its 8 cells' offsets differ
     CHECK_FALSE(sinew::ShapeMatchingSkin<S>(spec).uses_grid());

@@ -97,7 +97,6 @@ class ShapeMatchingSkin {
     // l * ne + e); a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
     rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns);
-    px_.assign(ns + 1, 0), py_.assign(ns + 1, 0), pz_.assign(ns + 1, 0);  // the last is the zero slot
     for (index e = 0; e < ne; ++e) {
       const auto& el = spec_.elements[static_cast<std::size_t>(e)];
       vec3 c = vec3::Zero();
@@ -114,28 +113,17 @@ class ShapeMatchingSkin {
       detail::require_lazy(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
                            [&] { return who + "element " + std::to_string(e) + " is flat or collapsed at rest"; });
     }
-    // each point's slots, padded with the zero slot to the largest count (a slot-major gather
-    // list: entry j of point i at j * np + i), and its sums of stiffness and damping
-    std::vector<std::vector<index>> of_point(static_cast<std::size_t>(np));
-    for (index k = 0; k < static_cast<index>(ns); ++k) of_point[static_cast<std::size_t>(verts_[k])].push_back(k);
-    entries_ = 0;
-    for (const auto& list : of_point) entries_ = std::max(entries_, static_cast<int>(list.size()));
-    slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np), static_cast<index>(ns));
+    // per point: the sums of its elements' stiffness and damping, and 1 / |E_i| (in slot order)
     k_sum_.assign(static_cast<std::size_t>(np), 0), d_sum_.assign(static_cast<std::size_t>(np), 0);
     share_.assign(static_cast<std::size_t>(np), 0);
-    for (index i = 0; i < np; ++i) {
-      const auto& list = of_point[static_cast<std::size_t>(i)];
-      for (std::size_t j = 0; j < list.size(); ++j) {
-        const index k = list[j], e = k % ne;
-        slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] = k;
-        k_sum_[i] += spec_.stiffness[e], d_sum_[i] += spec_.damping[e];
-      }
-      if (!list.empty()) share_[i] = S(1) / S(list.size());
+    std::vector<int> count(static_cast<std::size_t>(np), 0);
+    for (index k = 0; k < static_cast<index>(ns); ++k) {
+      const auto i = static_cast<std::size_t>(verts_[k]), e = static_cast<std::size_t>(k % ne);
+      k_sum_[i] += spec_.stiffness[e], d_sum_[i] += spec_.damping[e], ++count[i];
     }
-    // element state: rotations (identity), centroids
+    for (std::size_t i = 0; i < count.size(); ++i)
+      if (count[i] > 0) share_[i] = S(1) / S(count[i]);
     const auto ue = static_cast<std::size_t>(ne);
-    qw_.assign(ue, S(1)), qx_.assign(ue, S(0)), qy_.assign(ue, S(0)), qz_.assign(ue, S(0));
-    cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0);
     rest_volume_.resize(ue);
     for (index e = 0; e < ne; ++e) {
       std::array<vec3, 8> c;
@@ -147,7 +135,7 @@ class ShapeMatchingSkin {
     }
     inv_mass_.resize(static_cast<std::size_t>(np));
     for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
-    if (spec_.grid_kernels) set_up_grid();
+    if (!spec_.grid_kernels || !set_up_grid()) set_up_general();
   }
 
   index point_count() const { return static_cast<index>(spec_.points.size()); }
@@ -224,7 +212,9 @@ class ShapeMatchingSkin {
       for_each(exec, point_count(), gather);
   }
 
+  /// The general kernels (not uses_grid(), whose skin keeps none of their arrays; throws InvalidInput otherwise).
   kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
+    require_kernels(false);
     kernels::ElementFit<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.elements = element_count();
@@ -238,6 +228,7 @@ class ShapeMatchingSkin {
   }
   /// The grid kernels (uses_grid() only): the fit runs over [0, grid_fit_count()), the gather over the points.
   kernels::GridFit<S> grid_fit_kernel(Points<const S> x, Points<const S> v) const {
+    require_kernels(true);
     kernels::GridFit<S> k;
     grid_common(k, x, v);
     k.k = grid_k_.data(), k.damping = grid_d_.data(), k.q = grid_q_.data(), k.goal = grid_goal_.data();
@@ -245,6 +236,7 @@ class ShapeMatchingSkin {
     return k;
   }
   kernels::GridGoalAccel<S> grid_goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    require_kernels(true);
     kernels::GridGoalAccel<S> k;
     grid_common(k, x, v);
     k.goal = grid_goal_.data();
@@ -257,6 +249,7 @@ class ShapeMatchingSkin {
   index grid_fit_count() const { return grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1; }
 
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    require_kernels(false);
     kernels::PointGoalAccel<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.points = point_count(), k.entries = entries_, k.slot = slot_.data();
@@ -314,20 +307,18 @@ class ShapeMatchingSkin {
       }
       return t;
     });
-    const index ne = element_count();
-    const index* verts = verts_.data();
-    const S *rx = rx_.data(), *ry = ry_.data(), *rz = rz_.data(), *share = share_.data(), *k = spec_.stiffness.data();
+    const std::array<index, 8>* corners = spec_.elements.data();
+    const S *share = share_.data(), *k = spec_.stiffness.data();
     const RotationStore q = rotations();
-    e.elastic = reduce(exec, ne, S(0), [=](index el) {
+    const RestOffsets r = rest_offsets();
+    e.elastic = reduce(exec, element_count(), S(0), [=](index el) {
+      const std::array<index, 8>& p = corners[el];
       vec3 c = vec3::Zero();
-      for (int l = 0; l < nv; ++l) c += x.get(verts[l * ne + el]);
+      for (int l = 0; l < nv; ++l) c += x.get(p[l]);
       c /= S(nv);
       const Eigen::Matrix<S, 3, 3> R = q.get(el).toRotationMatrix();
       S sum = 0;
-      for (int l = 0; l < nv; ++l) {
-        const index s = l * ne + el;
-        sum += share[verts[s]] * (c + R * vec3(rx[s], ry[s], rz[s]) - x.get(verts[s])).squaredNorm();
-      }
+      for (int l = 0; l < nv; ++l) sum += share[p[l]] * (c + R * r.get(el, l) - x.get(p[l])).squaredNorm();
       return S(0.5) * k[el] * sum;
     });
     return e;
@@ -341,13 +332,11 @@ class ShapeMatchingSkin {
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
   S energy_scale() const {
+    const RestOffsets r = rest_offsets();
     S e = 0;
     for (index el = 0; el < element_count(); ++el) {
       S r2 = 0;
-      for (int l = 0; l < nv; ++l) {
-        const auto k = static_cast<std::size_t>(l * element_count() + el);
-        r2 += rx_[k] * rx_[k] + ry_[k] * ry_[k] + rz_[k] * rz_[k];
-      }
+      for (int l = 0; l < nv; ++l) r2 += r.get(el, l).squaredNorm();
       e += spec_.stiffness[static_cast<std::size_t>(el)] * r2;
     }
     return e;
@@ -381,6 +370,26 @@ class ShapeMatchingSkin {
   Eigen::Quaternion<S> rotation(index e) const { return rotations().get(e); }
 
  private:
+  void require_kernels(bool grid) const {
+    detail::require(uses_grid() == grid, "skin '" + spec_.name + "': it runs the " +
+                                             (uses_grid() ? "grid" : "general") + " kernels, not the " +
+                                             (grid ? "grid" : "general") + " ones (SkinSpec::grid_kernels)");
+  }
+
+  /// Element el's rest offset of corner l: its own (general kernels) or the lattice's (grid kernels).
+  struct RestOffsets {
+    const S *x, *y, *z;
+    index corner_stride, element_stride;
+    vec3 get(index el, int l) const {
+      const index s = l * corner_stride + el * element_stride;
+      return {x[s], y[s], z[s]};
+    }
+  };
+  RestOffsets rest_offsets() const {
+    if (uses_grid()) return {grid_rx_, grid_ry_, grid_rz_, 1, 0};
+    return {rx_.data(), ry_.data(), rz_.data(), element_count(), 1};
+  }
+
   /// Where the element rotations of the kernels in use are: per element, or per padded cell.
   struct RotationStore {
     const S *w, *x, *y, *z;
@@ -400,22 +409,22 @@ class ShapeMatchingSkin {
   /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
   /// (i, j, l) of e = i + (nx - 1) (j + (ny - 1) l), with the corners first + grid_offset, and every
   /// cell's rest offsets lie within rounding of the first cell's (32 machine epsilons of the
-  /// largest coordinate, the rounding of the offsets themselves). Otherwise it leaves the
-  /// general kernels in use.
-  void set_up_grid() {
+  /// largest coordinate, the rounding of the offsets themselves). Otherwise it builds nothing and
+  /// returns false (the constructor then sets up the general kernels).
+  bool set_up_grid() {
     const index np = point_count(), ne = element_count();
     const auto& first = spec_.elements[0];
     const index nx = first[3], nxy = first[4];
-    if (first[0] != 0 || nx < 2 || nxy < 2 * nx || nxy % nx != 0 || np % nxy != 0) return;
+    if (first[0] != 0 || nx < 2 || nxy < 2 * nx || nxy % nx != 0 || np % nxy != 0) return false;
     const index ny = nxy / nx, nz = np / nxy;
-    if (nz < 2 || ne != (nx - 1) * (ny - 1) * (nz - 1)) return;
+    if (nz < 2 || ne != (nx - 1) * (ny - 1) * (nz - 1)) return false;
     for (index e = 0; e < ne; ++e) {
       const index i = e % (nx - 1), j = (e / (nx - 1)) % (ny - 1), l = e / ((nx - 1) * (ny - 1));
       const index corner = i + nx * (j + ny * l);
       for (int c = 0; c < nv; ++c)
         if (spec_.elements[static_cast<std::size_t>(e)][static_cast<std::size_t>(c)] !=
             corner + kernels::grid_offset(c, nx, nxy))
-          return;
+          return false;
     }
     S scale = 0;
     for (const vec3& p : spec_.points) scale = std::max(scale, p.cwiseAbs().maxCoeff());
@@ -424,7 +433,7 @@ class ShapeMatchingSkin {
       for (int l = 0; l < nv; ++l) {
         const auto k = static_cast<std::size_t>(l * ne + e), k0 = static_cast<std::size_t>(l * ne);
         if (std::abs(rx_[k] - rx_[k0]) > tol || std::abs(ry_[k] - ry_[k0]) > tol || std::abs(rz_[k] - rz_[k0]) > tol)
-          return;
+          return false;
       }
     grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = nxy * (nz + 2);
     for (int l = 0; l < nv; ++l) {
@@ -442,6 +451,31 @@ class ShapeMatchingSkin {
       grid_k_[static_cast<std::size_t>(c)] = spec_.stiffness[static_cast<std::size_t>(e)];
       grid_d_[static_cast<std::size_t>(c)] = spec_.damping[static_cast<std::size_t>(e)];
     }
+    // the general kernels' per-slot arrays are not kept (nor built: set_up_general)
+    for (auto* a : {&rx_, &ry_, &rz_}) std::vector<S>().swap(*a);
+    std::vector<index>().swap(verts_);
+    return true;
+  }
+
+  /// The general kernels' arrays: each point's slots, padded with the zero slot to the largest
+  /// count (a slot-major gather list: entry j of point i at j * np + i), the pulls (with the zero
+  /// slot last), and each element's rotation (identity) and centroid.
+  void set_up_general() {
+    const index np = point_count(), ne = element_count(), ns = nv * ne;
+    std::vector<std::vector<index>> of_point(static_cast<std::size_t>(np));
+    for (index k = 0; k < ns; ++k) of_point[static_cast<std::size_t>(verts_[k])].push_back(k);
+    entries_ = 0;
+    for (const auto& list : of_point) entries_ = std::max(entries_, static_cast<int>(list.size()));
+    slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np), ns);
+    for (index i = 0; i < np; ++i) {
+      const auto& list = of_point[static_cast<std::size_t>(i)];
+      for (std::size_t j = 0; j < list.size(); ++j)
+        slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] = list[j];
+    }
+    const auto pulls = static_cast<std::size_t>(ns + 1), ue = static_cast<std::size_t>(ne);
+    px_.assign(pulls, 0), py_.assign(pulls, 0), pz_.assign(pulls, 0);
+    qw_.assign(ue, S(1)), qx_.assign(ue, S(0)), qy_.assign(ue, S(0)), qz_.assign(ue, S(0));
+    cx_.assign(ue, 0), cy_.assign(ue, 0), cz_.assign(ue, 0);
   }
 
   template <class K>
@@ -484,9 +518,9 @@ class ShapeMatchingSkin {
   mutable std::vector<S> px_, py_, pz_;
   std::vector<S> inv_mass_, rest_volume_;
   BoneAttachments<S> attached_;
-  // the grid kernels' data (uses_grid() only): per padded cell k, d, the rotation (4 planes) and
-  // the goal data M = k R, b = k c + d v-bar (12 planes); each element's padded cell; the shared
-  // rest offsets
+  // the grid kernels' data (uses_grid() only, which leaves the general arrays above empty): per
+  // padded cell k, d, the rotation (4 planes) and the goal data M = k R, b = k c + d v-bar (12
+  // planes); each element's padded cell; the shared rest offsets
   index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0;
   S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
   std::vector<S> grid_k_, grid_d_;
