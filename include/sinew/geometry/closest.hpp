@@ -74,7 +74,11 @@ SINEW_HD inline S solid_angle_fraction(const vec3<S>& p, const vec3<S>& a, const
 /// First crossing of the segment p0 -> p1 with triangle (a, b, c), entering against its normal
 /// (b - a) x (c - a): the parameter t in [0, 1] of the crossing, or -1 where there is none (a
 /// segment parallel to the plane, leaving, or missing). Source: T. Moeller & B. Trumbore, "Fast,
-/// minimum storage ray/triangle intersection", J. Graphics Tools 2 (1997).
+/// minimum storage ray/triangle intersection", J. Graphics Tools 2 (1997). The barycentric test
+/// takes in 64 machine epsilons beyond the edges: two triangles of a mesh compute their shared
+/// edge from different corners, so their coordinates of a point on it carry different rounding
+/// (a few epsilons, relative) and could both fall just outside, letting a path through the edge
+/// pass between them (tests/collide: 66 of 20 000 such paths did without the margin).
 template <class S>
 SINEW_HD inline S entering_crossing(const vec3<S>& p0, const vec3<S>& p1, const vec3<S>& a, const vec3<S>& b,
                                     const vec3<S>& c) {
@@ -87,7 +91,8 @@ SINEW_HD inline S entering_crossing(const vec3<S>& p0, const vec3<S>& p1, const 
   if (t < 0 || t > 1) return S(-1);
   const vec3<S> q = ap.cross(d);
   const S u = e2.dot(q) / det, v = -e1.dot(q) / det;
-  if (u < 0 || v < 0 || u + v > 1) return S(-1);
+  const S margin = S(64) * Eigen::NumTraits<S>::epsilon();
+  if (u < -margin || v < -margin || u + v > 1 + margin) return S(-1);
   return t;
 }
 
