@@ -245,8 +245,9 @@ class ShapeMatchingSkin {
     return k;
   }
   /// The grid fit's thread count: every point that is a cell's first corner, less the last row
-  /// of the last layer of cells (no cells, and their corners would lie past the last point).
-  index grid_fit_count() const { return grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1; }
+  /// of the last layer of cells (no cells, and their corners would lie past the last point); 0
+  /// for a skin that does not use the grid kernels.
+  index grid_fit_count() const { return uses_grid() ? grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1 : 0; }
 
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
     require_kernels(false);
