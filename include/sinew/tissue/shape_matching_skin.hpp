@@ -326,9 +326,9 @@ class ShapeMatchingSkin {
   }
 
   /// Nanoseconds of one thread per force evaluation: 35 ns a point with the general kernels, 20 with
-  /// the grid kernels, the fit and the gather measured in cache here (bench_tissue, double: 33-41
-  /// and 21-24 ns a point at 1k-10k points; docs/benchmarks.md). A Scene sums it to choose serial
-  /// or parallel passes.
+  /// the grid kernels, the fit and the gather measured in cache here (bench_tissue, double, 1k-10k
+  /// points: 29-42 and 15-19 ns a point over this session's runs; docs/benchmarks.md). A Scene sums
+  /// it to choose serial or parallel passes.
   double work_ns() const { return (uses_grid() ? 20.0 : 35.0) * double(point_count()); }
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
