@@ -1,6 +1,7 @@
 // GPU benchmark: the CPU benchmarks' kernels (spring chain, rotation fit, goal gather, the grid
-// kernels' fit and gather, the symplectic update) through the Cuda policy, ns per element from 1M to 10M points, with a
-// device triad (a = b + s c) for the fraction of the card's memory bandwidth each reaches.
+// kernels' fit and gather, the symplectic update) through the Cuda policy, ns per element from
+// 1M to 10M points, with a device triad (a = b + s c) for the fraction of the card's memory
+// bandwidth each reaches.
 // Timed with CUDA events around 20 launches (manual time); without a GPU it says so and exits 77.
 #include <benchmark/benchmark.h>
 

@@ -1,7 +1,8 @@
 // sinew's ShapeMatchingSkin against Bullet's soft body (BulletSoftBody 3.24, Debian's
 // libbullet-dev) on the same lattice (docs/benchmarks.md, "A peer: Bullet"): an n x n x n box of
 // points 1 cm apart, its bottom layer fixed, sagging under gravity. sinew: one ShapeMatchingSkin
-// element per cell (k_e = 1000 N/m, damping ratio 0.1), semi-implicit Euler, no collision.
+// element per cell (k_e = 1000 N/m, damping ratio 0.1), semi-implicit Euler, no collision, with
+// the grid kernels a box lattice takes and with the general kernels.
 // Bullet: the same nodes and masses, a link along every lattice edge (kLST = 1, one position
 // iteration), pose matching on (kMT = 0.2; Bullet's pose matching is one global shape match of
 // the whole body, not one per element), its collisions off. ns per node per step, and each
