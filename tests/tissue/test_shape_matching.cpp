@@ -118,9 +118,15 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   using S = TestType;
   using vec3 = Eigen::Matrix<S, 3, 1>;
   // a box away from the origin (rest offsets with rounding), every element's k and d its own,
-  // masses unequal, two points attached; turned, stretched, noisy, moving
+  // masses unequal, two points attached; turned, stretched, noisy, moving. Its rest lattice is
+  // axis-aligned or turned (the grid takes any rest offsets that every cell shares).
+  const bool turned = GENERATE(false, true);
   sinew::SkinSpec<S> spec =
       sinew::model::box_lattice<S>(7, 5, 4, S(0.01), 1, 0, S(0.002), vec3(S(0.3), S(-0.2), S(0.1)));
+  if (turned) {
+    const Eigen::Matrix<S, 3, 3> Q = Eigen::AngleAxis<S>(S(0.4), vec3(3, -1, 2).normalized()).toRotationMatrix();
+    for (auto& p : spec.points) p = Q * p;
+  }
   for (std::size_t e = 0; e < spec.elements.size(); ++e)
     spec.stiffness[e] = S(100) * S(1 + e % 7), spec.damping[e] = S(0.1) * S(1 + e % 5);
   for (std::size_t i = 0; i < spec.mass.size(); ++i) spec.mass[i] = S(0.001) * S(1 + i % 3);
