@@ -12,6 +12,58 @@ namespace sinew::kernels {
 /// Points per shape-matching element (a hexahedral lattice cell).
 inline constexpr int element_vertices = 8;
 
+/// Loads an element's 8 corners (point corner(l) for corner l) into px, py, pz and forms their
+/// centroid c and mean velocity u: the first part of both fits (ElementFit, GridFit).
+template <class S, class Corner>
+SINEW_HD SINEW_INLINE void load_corners(const Corner& corner, const S* x, const S* y, const S* z, const S* vx,
+                                        const S* vy, const S* vz, S (&px)[element_vertices], S (&py)[element_vertices],
+                                        S (&pz)[element_vertices], S (&c)[3], S (&u)[3]) {
+  S sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
+  SINEW_UNROLL
+  for (int l = 0; l < element_vertices; ++l) {
+    const index p = corner(l);
+    px[l] = x[p], py[l] = y[p], pz[l] = z[p];
+    sx += px[l], sy += py[l], sz += pz[l];
+    ux += vx[p], uy += vy[p], uz += vz[p];
+  }
+  const S inv = S(1) / S(element_vertices);
+  c[0] = sx * inv, c[1] = sy * inv, c[2] = sz * inv, u[0] = ux * inv, u[1] = uy * inv, u[2] = uz * inv;
+}
+
+/// Adds d r^T to the moment matrix a (row-major).
+template <class S>
+SINEW_HD SINEW_INLINE void add_moment(S (&a)[9], S dx, S dy, S dz, S r0, S r1, S r2) {
+  a[0] += dx * r0, a[1] += dx * r1, a[2] += dx * r2;
+  a[3] += dy * r0, a[4] += dy * r1, a[5] += dy * r2;
+  a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
+}
+
+/// The fits' rotation steps on (w, x, y, z) for the moment matrix a: FixedIterations of them
+/// (a constant, so that the loop over elements vectorises), or `iterations` where it is 0.
+template <int FixedIterations, class S>
+SINEW_HD SINEW_INLINE void rotation_steps(const S (&a)[9], S& w, S& x, S& y, S& z, int iterations) {
+  if constexpr (FixedIterations > 0) {
+    SINEW_UNROLL
+    for (int it = 0; it < FixedIterations; ++it) rotation_step(a, w, x, y, z);
+  } else {
+    for (int it = 0; it < iterations; ++it) rotation_step(a, w, x, y, z);
+  }
+}
+
+/// The gathers' last step (PointGoalAccel, GridGoalAccel), from point i's summed pulls f:
+/// a_i = (share_i / m_i) (f - K_i x_i - D_i v_i) + g, with the point fields of the gather's args k.
+template <class S, class Args>
+SINEW_HD SINEW_INLINE void store_goal_acceleration(const Args& k, index i, S fx, S fy, S fz) {
+  const S K = k.k_sum[i], D = k.d_sum[i];
+  fx -= K * k.x[i] + D * k.vx[i];
+  fy -= K * k.y[i] + D * k.vy[i];
+  fz -= K * k.z[i] + D * k.vz[i];
+  const S w = k.inv_mass[i] * k.share[i];
+  k.ax[i] = w * fx + k.gx;
+  k.ay[i] = w * fy + k.gy;
+  k.az[i] = w * fz + k.gz;
+}
+
 /// Fits each element's rotation and centroid to its current points.
 /// \f[ c = \tfrac18 \textstyle\sum_l x_l,\quad A = \sum_l (x_l - c)\, r_l^{T},\quad R = \mathrm{rot}(A) \f]
 /// with r_l the rest offsets from the rest centroid. R maximises \f$\mathrm{tr}(R^T A)\f$, which
@@ -54,38 +106,22 @@ template <class S, int FixedIterations = 0>
 struct ElementFit : ElementFitArgs<S> {
   SINEW_HD SINEW_INLINE void operator()(index e) const {
     const ElementFitArgs<S>& f = *this;
-    const S *x = f.x, *y = f.y, *z = f.z, *vx = f.vx, *vy = f.vy, *vz = f.vz, *rx = f.rx, *ry = f.ry, *rz = f.rz;
+    const S *rx = f.rx, *ry = f.ry, *rz = f.rz;
     const index elements = f.elements;
     const index* verts = f.verts;
     constexpr int L = element_vertices;
-    S px[L], py[L], pz[L];
-    S sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index p = verts[l * elements + e];
-      px[l] = x[p], py[l] = y[p], pz[l] = z[p];
-      sx += px[l], sy += py[l], sz += pz[l];
-      ux += vx[p], uy += vy[p], uz += vz[p];
-    }
-    const S inv = S(1) / S(L);
-    sx *= inv, sy *= inv, sz *= inv, ux *= inv, uy *= inv, uz *= inv;
+    S px[L], py[L], pz[L], c[3], u[3];
+    load_corners([&](int l) { return verts[l * elements + e]; }, f.x, f.y, f.z, f.vx, f.vy, f.vz, px, py, pz, c, u);
+    const S sx = c[0], sy = c[1], sz = c[2], ux = u[0], uy = u[1], uz = u[2];
     // the moment matrix A = sum (x - c) r^T (row-major)
     S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     SINEW_UNROLL
     for (int l = 0; l < L; ++l) {
       const index s = l * elements + e;
-      const S dx = px[l] - sx, dy = py[l] - sy, dz = pz[l] - sz, r0 = rx[s], r1 = ry[s], r2 = rz[s];
-      a[0] += dx * r0, a[1] += dx * r1, a[2] += dx * r2;
-      a[3] += dy * r0, a[4] += dy * r1, a[5] += dy * r2;
-      a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
+      add_moment(a, px[l] - sx, py[l] - sy, pz[l] - sz, rx[s], ry[s], rz[s]);
     }
     S w = f.qw[e], qi = f.qx[e], qj = f.qy[e], qk = f.qz[e];
-    if constexpr (FixedIterations > 0) {
-      SINEW_UNROLL
-      for (int it = 0; it < FixedIterations; ++it) rotation_step(a, w, qi, qj, qk);
-    } else {
-      for (int it = 0; it < f.iterations; ++it) rotation_step(a, w, qi, qj, qk);
-    }
+    rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
     f.qw[e] = w, f.qx[e] = qi, f.qy[e] = qj, f.qz[e] = qk;
     f.cx[e] = sx, f.cy[e] = sy, f.cz[e] = sz;
     // each point's goal, the paper's Eq. 3: g = c + R r; stored as the pull k g + d mean velocity
@@ -152,14 +188,7 @@ struct PointGoalAccel : PointGoalAccelArgs<S> {
     } else {
       for (int j = 0; j < a.entries; ++j) add(j);
     }
-    const S K = a.k_sum[i], D = a.d_sum[i];
-    fx -= K * a.x[i] + D * a.vx[i];
-    fy -= K * a.y[i] + D * a.vy[i];
-    fz -= K * a.z[i] + D * a.vz[i];
-    const S w = a.inv_mass[i] * a.share[i];
-    a.ax[i] = w * fx + a.gx;
-    a.ay[i] = w * fy + a.gy;
-    a.az[i] = w * fz + a.gz;
+    store_goal_acceleration(a, i, fx, fy, fz);
   }
 };
 
@@ -225,37 +254,19 @@ struct GridFit : GridFitArgs<S> {
     const GridFitArgs<S>& f = *this;
     constexpr int L = element_vertices;
     const index c = p + f.nxy + f.nx + 1;
-    S px[L], py[L], pz[L];
-    S sx = 0, sy = 0, sz = 0, ux = 0, uy = 0, uz = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index i = p + grid_offset(l, f.nx, f.nxy);
-      px[l] = f.x[i], py[l] = f.y[i], pz[l] = f.z[i];
-      sx += px[l], sy += py[l], sz += pz[l];
-      ux += f.vx[i], uy += f.vy[i], uz += f.vz[i];
-    }
-    const S inv = S(1) / S(L);
-    sx *= inv, sy *= inv, sz *= inv, ux *= inv, uy *= inv, uz *= inv;
+    S px[L], py[L], pz[L], ctr[3], u[3];
+    load_corners([&](int l) { return p + grid_offset(l, f.nx, f.nxy); }, f.x, f.y, f.z, f.vx, f.vy, f.vz, px, py, pz,
+                 ctr, u);
+    const S sx = ctr[0], sy = ctr[1], sz = ctr[2], ux = u[0], uy = u[1], uz = u[2];
     const S ke = f.k[c], de = f.damping[c], real = ke > 0 ? S(1) : S(0);
     S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const S dx = px[l] - px[0], dy = py[l] - py[0], dz = pz[l] - pz[0];
-      const S r0 = f.rx[l], r1 = f.ry[l], r2 = f.rz[l];
-      a[0] += dx * r0, a[1] += dx * r1, a[2] += dx * r2;
-      a[3] += dy * r0, a[4] += dy * r1, a[5] += dy * r2;
-      a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
-    }
+    for (int l = 0; l < L; ++l) add_moment(a, px[l] - px[0], py[l] - py[0], pz[l] - pz[0], f.rx[l], f.ry[l], f.rz[l]);
     SINEW_UNROLL
     for (int j = 0; j < 9; ++j) a[j] *= real;
     const index n = f.cells;
     S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
-    if constexpr (FixedIterations > 0) {
-      SINEW_UNROLL
-      for (int it = 0; it < FixedIterations; ++it) rotation_step(a, w, qi, qj, qk);
-    } else {
-      for (int it = 0; it < f.iterations; ++it) rotation_step(a, w, qi, qj, qk);
-    }
+    rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
     f.q[c] = w, f.q[n + c] = qi, f.q[2 * n + c] = qj, f.q[3 * n + c] = qk;
     S R[9];
     quaternion_matrix(w, qi, qj, qk, R);
@@ -309,14 +320,7 @@ struct GridGoalAccel : GridGoalAccelArgs<S> {
       fy += a.goal[10 * n + c] + a.goal[3 * n + c] * r0 + a.goal[4 * n + c] * r1 + a.goal[5 * n + c] * r2;
       fz += a.goal[11 * n + c] + a.goal[6 * n + c] * r0 + a.goal[7 * n + c] * r1 + a.goal[8 * n + c] * r2;
     }
-    const S K = a.k_sum[i], D = a.d_sum[i];
-    fx -= K * a.x[i] + D * a.vx[i];
-    fy -= K * a.y[i] + D * a.vy[i];
-    fz -= K * a.z[i] + D * a.vz[i];
-    const S w = a.inv_mass[i] * a.share[i];
-    a.ax[i] = w * fx + a.gx;
-    a.ay[i] = w * fy + a.gy;
-    a.az[i] = w * fz + a.gz;
+    store_goal_acceleration(a, i, fx, fy, fz);
   }
 };
 

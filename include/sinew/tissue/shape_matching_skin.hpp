@@ -141,7 +141,7 @@ class ShapeMatchingSkin {
   index point_count() const { return static_cast<index>(spec_.points.size()); }
   index element_count() const { return static_cast<index>(spec_.elements.size()); }
   /// Whether accelerations() runs the grid kernels (a box lattice, SkinSpec::grid_kernels).
-  bool uses_grid() const { return !cell_.empty(); }
+  bool uses_grid() const { return grid_cells_ > 0; }
   const SkinSpec<S>& spec() const { return spec_; }
 
   /// Checks the attachments against the skeleton.
@@ -188,20 +188,7 @@ class ShapeMatchingSkin {
       return;
     }
     // the common counts as constants, so that both loops vectorise
-    const kernels::ElementFit<S> fit = fit_kernel(x, v);
-    switch (spec_.iterations) {
-      case 1:
-        for_each(exec, element_count(), kernels::ElementFit<S, 1>{fit});
-        break;
-      case 2:
-        for_each(exec, element_count(), kernels::ElementFit<S, 2>{fit});
-        break;
-      case 3:
-        for_each(exec, element_count(), kernels::ElementFit<S, 3>{fit});
-        break;
-      default:
-        for_each(exec, element_count(), fit);
-    }
+    fit_pass<kernels::ElementFit>(exec, element_count(), fit_kernel(x, v));
     const kernels::PointGoalAccel<S> gather = goal_kernel(x, v, a, g);
     // a box lattice's inner points are in 8 elements, a layered lattice's (one layer) in 4
     if (entries_ == 8)
@@ -391,20 +378,22 @@ class ShapeMatchingSkin {
     return {rx_.data(), ry_.data(), rz_.data(), element_count(), 1};
   }
 
-  /// Where the element rotations of the kernels in use are: per element, or per padded cell.
+  /// Where the element rotations of the kernels in use are: per element, or per padded cell (an
+  /// element's cell sits at its first corner plus `shift`, kernels::GridFit).
   struct RotationStore {
     const S *w, *x, *y, *z;
-    const index* cell;  ///< element -> padded cell (grid), or null
+    const std::array<index, 8>* corners;  ///< the elements' corners (grid), or null
+    index shift;
     Eigen::Quaternion<S> get(index e) const {
-      const index i = cell ? cell[e] : e;
+      const index i = corners ? corners[e][0] + shift : e;
       return {w[i], x[i], y[i], z[i]};
     }
   };
   RotationStore rotations() const {
-    if (!uses_grid()) return {qw_.data(), qx_.data(), qy_.data(), qz_.data(), nullptr};
+    if (!uses_grid()) return {qw_.data(), qx_.data(), qy_.data(), qz_.data(), nullptr, 0};
     const S* q = grid_q_.data();
     const index n = grid_cells_;
-    return {q, q + n, q + 2 * n, q + 3 * n, cell_.data()};
+    return {q, q + n, q + 2 * n, q + 3 * n, spec_.elements.data(), grid_nxy_ + grid_nx_ + 1};
   }
 
   /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
@@ -445,10 +434,8 @@ class ShapeMatchingSkin {
     grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0);
     grid_q_.assign(4 * cells, 0);
     std::fill(grid_q_.begin(), grid_q_.begin() + grid_cells_, S(1));  // identity rotations
-    cell_.resize(static_cast<std::size_t>(ne));
     for (index e = 0; e < ne; ++e) {
       const index c = spec_.elements[static_cast<std::size_t>(e)][0] + nxy + nx + 1;
-      cell_[static_cast<std::size_t>(e)] = c;
       grid_k_[static_cast<std::size_t>(c)] = spec_.stiffness[static_cast<std::size_t>(e)];
       grid_d_[static_cast<std::size_t>(c)] = spec_.damping[static_cast<std::size_t>(e)];
     }
@@ -488,21 +475,27 @@ class ShapeMatchingSkin {
 
   template <class Exec>
   void grid_accelerations(const Exec& exec, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    const kernels::GridFit<S> fit = grid_fit_kernel(x, v);
+    fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(x, v));
+    for_each(exec, point_count(), grid_goal_kernel(x, v, a, g));
+  }
+
+  /// A fit pass of n threads (ElementFit or GridFit) with the common iteration counts, 1 to 3, as
+  /// constants, so that the loop vectorises; other counts at run time.
+  template <template <class, int> class Fit, class Exec, class Args>
+  void fit_pass(const Exec& exec, index n, const Args& fit) const {
     switch (spec_.iterations) {
       case 1:
-        for_each(exec, grid_fit_count(), kernels::GridFit<S, 1>{fit});
+        for_each(exec, n, Fit<S, 1>{fit});
         break;
       case 2:
-        for_each(exec, grid_fit_count(), kernels::GridFit<S, 2>{fit});
+        for_each(exec, n, Fit<S, 2>{fit});
         break;
       case 3:
-        for_each(exec, grid_fit_count(), kernels::GridFit<S, 3>{fit});
+        for_each(exec, n, Fit<S, 3>{fit});
         break;
       default:
-        for_each(exec, grid_fit_count(), fit);
+        for_each(exec, n, Fit<S, 0>{fit});
     }
-    for_each(exec, point_count(), grid_goal_kernel(x, v, a, g));
   }
 
   SkinSpec<S> spec_;
@@ -521,12 +514,11 @@ class ShapeMatchingSkin {
   BoneAttachments<S> attached_;
   // the grid kernels' data (uses_grid() only, which leaves the general arrays above empty): per
   // padded cell k, d, the rotation (4 planes) and the goal data M = k R, b = k c + d v-bar (12
-  // planes); each element's padded cell; the shared rest offsets
+  // planes); the shared rest offsets
   index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0;
   S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
   std::vector<S> grid_k_, grid_d_;
   mutable std::vector<S> grid_q_, grid_goal_;
-  std::vector<index> cell_;
 };
 
 }  // namespace sinew
