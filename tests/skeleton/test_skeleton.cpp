@@ -1,8 +1,11 @@
 // Skeleton: joint torque from a point force, the pendulum period of a swinging shank, energy
 // under the symplectic step, and its input checks.
 #include <cmath>
+#include <limits>
+#include <string>
 #include <vector>
 
+#include <Eigen/LU>
 #include <catch2/catch.hpp>
 #include <sinew/sinew.hpp>
 
@@ -80,6 +83,68 @@ TEST_CASE("Skeleton: a swinging shank keeps its energy within the symplectic bou
   }
   CHECK(worst <= o.dt * w * e0);
   CHECK(worst > 0.1 * o.dt * w * e0);  // the bound is of the right order, not vacuous
+}
+
+TEST_CASE("Skeleton: a double pendulum has the closed-form mass matrix and accelerations", "[skeleton]") {
+  // point masses m1, m2 at l1 below joint 1 and l2 below joint 2 (which sits at bone 1's mass),
+  // both joints about +x, angles q1 (absolute) and q2 (relative). With p = q1 + q2:
+  //   M = [[(m1 + m2) l1^2 + m2 l2^2 + 2 m2 l1 l2 cos q2, m2 l2^2 + m2 l1 l2 cos q2],
+  //        [m2 l2^2 + m2 l1 l2 cos q2,                   m2 l2^2]]
+  // and at rest M ddq = Q, Q = -dV/dq = -g ((m1 + m2) l1 sin q1 + m2 l2 sin p, m2 l2 sin p)
+  // (V = -(m1 + m2) g l1 cos q1 - m2 g l2 cos p).
+  const S m1 = 2, m2 = 1.5, l1 = 0.5, l2 = 0.4, g = 9.81, q1 = 0.4, q2 = 0.7;
+  sinew::Skeleton<S> sk;
+  sk.add_bone(sinew::BoneSpec<S>{"upper", m1, vec3(0, 0, -l1)},
+              sinew::JointSpec<S>{"j1", 0, vec3::Zero(), vec3(1, 0, 0)});
+  sk.add_bone(sinew::BoneSpec<S>{"lower", m2, vec3(0, 0, -l2)},
+              sinew::JointSpec<S>{"j2", 1, vec3(0, 0, -l1), vec3(1, 0, 0)});
+  const S th[2] = {q1, q2}, rate[2] = {0, 0}, tau[2] = {0, 0};
+  std::vector<sinew::Pose<S>> poses(3);
+  sk.forward(th, rate, poses.data());
+  const S c = std::cos(q2), p = q1 + q2;
+  const S M11 = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2 * m2 * l1 * l2 * c, M12 = m2 * l2 * l2 + m2 * l1 * l2 * c,
+          M22 = m2 * l2 * l2;
+  const Eigen::MatrixXd M = sk.mass_matrix(poses.data(), rate);
+  // each entry is a few products and sums of O(1) values: 1e-14 relative is 50 eps
+  CHECK(M(0, 0) == Approx(M11).epsilon(1e-14));
+  CHECK(M(0, 1) == Approx(M12).epsilon(1e-14));
+  CHECK(M(1, 0) == Approx(M12).epsilon(1e-14));
+  CHECK(M(1, 1) == Approx(M22).epsilon(1e-14));
+  const S Q1 = -g * ((m1 + m2) * l1 * std::sin(q1) + m2 * l2 * std::sin(p)), Q2 = -g * m2 * l2 * std::sin(p);
+  const S det = M11 * M22 - M12 * M12;
+  S a[2];
+  sk.accelerations(poses.data(), th, rate, vec3(0, 0, -g), tau, a);
+  // Cramer's rule; the elimination's error is a few eps times the condition number (about 10 here)
+  CHECK(a[0] == Approx((Q1 * M22 - M12 * Q2) / det).epsilon(1e-12));
+  CHECK(a[1] == Approx((M11 * Q2 - M12 * Q1) / det).epsilon(1e-12));
+}
+
+TEST_CASE("Skeleton: the elimination solves a four-joint chain as a residual bound demands", "[skeleton]") {
+  // with no velocity, gravity, damping or limits, ddq solves M ddq = tau; Gaussian elimination
+  // with partial pivoting is backward stable: |M x - tau| <= c n eps (|M| |x| + |tau|), c = 8 taken
+  sinew::Skeleton<S> sk;
+  const vec3 axes[4] = {vec3(1, 0, 0), vec3(0, 1, 0), vec3(0.3, 0, 1), vec3(1, 1, 0)};
+  for (int b = 0; b < 4; ++b) {
+    sinew::BoneSpec<S> bone{"b" + std::to_string(b), 1.0 + b, vec3(0.05 * b, 0.02, -0.3)};
+    bone.inertia.diagonal() << 0.02, 0.03 + 0.01 * b, 0.01;
+    sk.add_bone(bone,
+                sinew::JointSpec<S>{"j" + std::to_string(b), b, b == 0 ? vec3::Zero() : vec3(0.01, 0, -0.3), axes[b]});
+  }
+  REQUIRE(sk.dof_count() == 4);
+  const S th[4] = {0.3, -1.1, 0.8, 2.0}, rate[4] = {0, 0, 0, 0}, tau[4] = {1.5, -0.7, 0.2, 3.0};
+  std::vector<sinew::Pose<S>> poses(5);
+  sk.forward(th, rate, poses.data());
+  S x[4];
+  sk.accelerations(poses.data(), th, rate, vec3::Zero(), tau, x);
+  const Eigen::MatrixXd M = sk.mass_matrix(poses.data(), rate);
+  const Eigen::Map<const Eigen::Vector4d> xv(x), tv(tau);
+  const Eigen::Vector4d residual = M * xv - tv;
+  const S bound = 8 * 4 * std::numeric_limits<S>::epsilon() * (M.cwiseAbs() * xv.cwiseAbs() + tv.cwiseAbs()).maxCoeff();
+  CHECK(residual.cwiseAbs().maxCoeff() <= bound);
+  // and it is the solution Eigen's LU gives, within the condition number's reach
+  const Eigen::Vector4d ref = M.partialPivLu().solve(tv);
+  const S kappa = M.norm() * M.inverse().norm();
+  CHECK((xv - ref).norm() <= 64 * kappa * std::numeric_limits<S>::epsilon() * ref.norm());
 }
 
 TEST_CASE("Skeleton: bad input is rejected with a message that names it", "[skeleton][input]") {

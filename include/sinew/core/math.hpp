@@ -19,6 +19,11 @@ SINEW_HD inline bool is_finite_hd(S x) {
   return (x - x) == (x - x);
 }
 
+template <class S>
+SINEW_HD inline S abs_hd(S x) {
+  return x < S(0) ? -x : x;
+}
+
 /// 1/x for x > 0 and 0 otherwise: a direction of zero length contributes no force.
 template <class S>
 SINEW_HD inline S safe_inverse(S x) {

@@ -10,9 +10,9 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <Eigen/LU>
 
 #include "sinew/core/error.hpp"
+#include "sinew/kernels/skeleton.hpp"
 
 namespace sinew {
 
@@ -49,26 +49,6 @@ struct JointSpec {
   S coupling_ratio = 1;
 };
 
-/// World pose and velocity of one bone: x_world = R x_local + origin.
-template <class S>
-struct Pose {
-  Eigen::Matrix<S, 3, 3> R = Eigen::Matrix<S, 3, 3>::Identity();
-  Eigen::Matrix<S, 3, 1> origin = Eigen::Matrix<S, 3, 1>::Zero();
-  Eigen::Matrix<S, 3, 1> omega = Eigen::Matrix<S, 3, 1>::Zero();     ///< angular velocity
-  Eigen::Matrix<S, 3, 1> velocity = Eigen::Matrix<S, 3, 1>::Zero();  ///< of the origin
-
-  Eigen::Matrix<S, 3, 1> point(const Eigen::Matrix<S, 3, 1>& local) const { return R * local + origin; }
-  Eigen::Matrix<S, 3, 1> point_velocity(const Eigen::Matrix<S, 3, 1>& world) const {
-    return velocity + omega.cross(world - origin);
-  }
-};
-
-/// Energy of the skeleton: kinetic, gravitational and the limit springs' [J].
-template <class S>
-struct SkeletonEnergy {
-  S kinetic = 0, gravity = 0, limits = 0;
-};
-
 /// A tree of rigid bones. Bone 0 is the root, fixed to the world. Every other bone hangs on
 /// one revolute joint from a bone added before it. The generalised coordinates are the angles
 /// of the joints that are neither locked nor coupled (the degrees of freedom).
@@ -80,7 +60,11 @@ class Skeleton {
   using mat3 = Eigen::Matrix<S, 3, 3>;
 
   /// A skeleton with the root bone `root` (its mass is irrelevant: the root does not move).
-  explicit Skeleton(BoneSpec<S> root = {"world"}) { bones_.push_back(checked(std::move(root))); }
+  explicit Skeleton(BoneSpec<S> root = {"world"}) {
+    bones_.push_back(checked(std::move(root)));
+    bone_data_.push_back(bone_record(bones_.front()));
+    scratch_.assign(static_cast<std::size_t>(kernels::skeleton_scratch_size(1, 0)), S(0));
+  }
 
   /// Adds `bone`, carried by `joint` from the existing bone `joint.parent`. Returns its index.
   index add_bone(BoneSpec<S> bone, JointSpec<S> joint) {
@@ -108,6 +92,7 @@ class Skeleton {
     }
     bones_.push_back(checked(std::move(bone)));
     joints_.push_back(j);
+    add_model_data(j);
     return b;
   }
 
@@ -171,72 +156,48 @@ class Skeleton {
   }
 
   /// Forward kinematics: the world pose and velocity of every bone (poses has bone_count()).
-  void forward(const S* theta, const S* dtheta, Pose<S>* poses) const {
-    poses[0] = Pose<S>{};
-    for (index j = 0; j < joint_count(); ++j) {
-      const Joint& jt = joints_[static_cast<std::size_t>(j)];
-      const Pose<S>& p = poses[jt.spec.parent];
-      Pose<S>& c = poses[jt.child];
-      const auto [angle, rate] = joint_state(j, theta, dtheta);
-      const vec3 axis = p.R * jt.spec.axis;
-      c.R = p.R * Eigen::AngleAxis<S>(angle, jt.spec.axis).toRotationMatrix();
-      c.origin = p.point(jt.spec.anchor);
-      c.omega = p.omega + axis * rate;
-      c.velocity = p.point_velocity(c.origin);
-    }
-  }
+  void forward(const S* theta, const S* dtheta, Pose<S>* poses) const { model().forward(theta, dtheta, poses); }
 
   /// Adds to tau (per dof) the torque of force F [N] acting at world point p on bone b:
   /// \f$ \tau_j \mathrel{+}= r_j\,((p - p_j) \times F)\cdot \hat a_j \f$ for every joint j that moves b.
   void add_point_force(const Pose<S>* poses, index b, const vec3& p, const vec3& F, S* tau) const {
-    for (index c = b; c > 0; c = joints_[static_cast<std::size_t>(c - 1)].spec.parent) {
-      const Joint& jt = joints_[static_cast<std::size_t>(c - 1)];
-      if (jt.dof < 0) continue;
-      const Pose<S>& parent = poses[jt.spec.parent];
-      const vec3 axis = parent.R * jt.spec.axis;
-      tau[jt.dof] += ratio(jt) * (p - poses[c].origin).cross(F).dot(axis);
-    }
+    model().add_point_force(poses, b, p, F, tau);
   }
 
   /// Joint accelerations from the equations of motion
   /// \f$ M(\theta)\ddot\theta + h(\theta,\dot\theta) = \tau + \tau_{damp} + \tau_{lim} \f$,
   /// where tau holds the external (muscle) torques per dof. M and h come from the bones'
-  /// Jacobians (docs/model.md, "Skeleton").
+  /// Jacobians (docs/model.md, "Skeleton"; kernels::SkeletonModel).
   void accelerations(const Pose<S>* poses, const S* theta, const S* dtheta, const vec3& gravity, const S* tau,
                      S* ddtheta) const {
-    const index n = dof_count_;
-    if (n == 0) return;
-    build_dynamics(poses, dtheta, gravity);
-    for (index d = 0; d < n; ++d) rhs_(d) = tau[d] - h_(d) + passive_torque(d, theta, dtheta);
-    const Eigen::Matrix<S, Eigen::Dynamic, 1> x = M_.partialPivLu().solve(rhs_);
-    for (index d = 0; d < n; ++d) ddtheta[d] = x(d);
+    model().accelerations(poses, theta, dtheta, gravity, tau, ddtheta, scratch());
   }
 
   /// Kinetic, gravitational and limit-spring energy at the given state.
   SkeletonEnergy<S> energy(const Pose<S>* poses, const S* theta, const vec3& gravity) const {
-    SkeletonEnergy<S> e;
-    for (index b = 1; b < bone_count(); ++b) {
-      const BoneSpec<S>& bone = bones_[static_cast<std::size_t>(b)];
-      const Pose<S>& p = poses[b];
-      const vec3 c = p.point(bone.com);
-      const vec3 vc = p.point_velocity(c);
-      e.kinetic +=
-          S(0.5) * (bone.mass * vc.squaredNorm() + p.omega.dot(p.R * bone.inertia * p.R.transpose() * p.omega));
-      e.gravity -= bone.mass * gravity.dot(c);
-    }
-    for (index d = 0; d < dof_count_; ++d) {
-      const JointSpec<S>& j = joint(dof_joint(d));
-      const S over = theta[d] > j.upper ? theta[d] - j.upper : (theta[d] < j.lower ? theta[d] - j.lower : S(0));
-      e.limits += S(0.5) * j.limit_stiffness * over * over;
-    }
-    return e;
+    return model().energy(poses, theta, gravity);
   }
 
   /// The joint-space mass matrix at the given poses (for tests and diagnostics).
   Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> mass_matrix(const Pose<S>* poses, const S* dtheta) const {
-    build_dynamics(poses, dtheta, vec3::Zero());
-    return M_;
+    const index n = dof_count_;
+    S* work = scratch();
+    model().dynamics(poses, dtheta, vec3::Zero(), work);
+    Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> M(n, n);
+    for (index i = 0; i < n; ++i)
+      for (index j = 0; j < n; ++j) M(i, j) = work[i * n + j];
+    return M;
   }
+
+  /// The kinematics and dynamics over plain arrays (this skeleton's), for kernels; valid while the
+  /// skeleton lives and gains no bone.
+  kernels::SkeletonModel<S> model() const {
+    return {joint_data_.data(), bone_data_.data(), dof_joint_.data(), joint_count(), bone_count(), dof_count_};
+  }
+  /// What model() points to, for a copy in other memory (a device's): per joint, per bone, per dof.
+  const std::vector<kernels::JointData<S>>& joint_data() const { return joint_data_; }
+  const std::vector<kernels::BoneData<S>>& bone_data() const { return bone_data_; }
+  const std::vector<index>& dof_joints() const { return dof_joint_; }
 
  private:
   struct Joint {
@@ -258,68 +219,34 @@ class Skeleton {
     return b;
   }
 
-  /// Joint damping and soft-limit torque of dof d.
-  S passive_torque(index d, const S* theta, const S* dtheta) const {
-    const JointSpec<S>& j = joint(dof_joint(d));
-    S t = -j.damping * dtheta[d];
-    if (theta[d] > j.upper) t -= j.limit_stiffness * (theta[d] - j.upper) + j.limit_damping * dtheta[d];
-    if (theta[d] < j.lower) t -= j.limit_stiffness * (theta[d] - j.lower) + j.limit_damping * dtheta[d];
-    return t;
+  void add_model_data(const Joint& j) {
+    kernels::JointData<S> d{};
+    d.parent = j.spec.parent, d.child = j.child, d.dof = j.dof, d.ratio = ratio(j), d.angle = j.spec.angle;
+    for (int k = 0; k < 3; ++k) d.anchor[k] = j.spec.anchor(k), d.axis[k] = j.spec.axis(k);
+    d.damping = j.spec.damping, d.lower = j.spec.lower, d.upper = j.spec.upper;
+    d.limit_stiffness = j.spec.limit_stiffness, d.limit_damping = j.spec.limit_damping;
+    joint_data_.push_back(d);
+    bone_data_.push_back(bone_record(bones_.back()));
+    scratch_.assign(static_cast<std::size_t>(kernels::skeleton_scratch_size(bone_count(), dof_count_)), S(0));
   }
-
-  /// Fills M_ and h_ from the bones' Jacobians and velocity-product accelerations.
-  void build_dynamics(const Pose<S>* poses, const S* dtheta, const vec3& gravity) const {
-    const index n = dof_count_;
-    M_.setZero(n, n);
-    h_.setZero(n);
-    rhs_.resize(n);
-    bias_alpha_.assign(static_cast<std::size_t>(bone_count()), vec3::Zero());
-    bias_acc_.assign(static_cast<std::size_t>(bone_count()), vec3::Zero());
-    Jv_.resize(3, n);
-    Jw_.resize(3, n);
-    for (index b = 1; b < bone_count(); ++b) {
-      const Joint& jt = joints_[static_cast<std::size_t>(b - 1)];
-      const index pb = jt.spec.parent;
-      const Pose<S>& p = poses[pb];
-      const Pose<S>& c = poses[b];
-      const S rate = jt.dof >= 0 ? ratio(jt) * dtheta[jt.dof] : S(0);
-      const vec3 axis = p.R * jt.spec.axis;
-      // accelerations at zero joint acceleration (the velocity-product terms)
-      const vec3 r = c.origin - p.origin;
-      const auto up = static_cast<std::size_t>(pb), ub = static_cast<std::size_t>(b);
-      bias_alpha_[ub] = bias_alpha_[up] + p.omega.cross(axis * rate);
-      bias_acc_[ub] = bias_acc_[up] + bias_alpha_[up].cross(r) + p.omega.cross(p.omega.cross(r));
-      const BoneSpec<S>& bone = bones_[ub];
-      if (bone.mass == S(0) && bone.inertia.isZero()) continue;
-      const vec3 com = c.point(bone.com);
-      const vec3 rc = com - c.origin;
-      const vec3 acc_c = bias_acc_[ub] + bias_alpha_[ub].cross(rc) + c.omega.cross(c.omega.cross(rc));
-      const mat3 Iw = c.R * bone.inertia * c.R.transpose();
-      // Jacobian columns of this bone's com and angular velocity
-      Jv_.setZero();
-      Jw_.setZero();
-      for (index k = b; k > 0; k = joints_[static_cast<std::size_t>(k - 1)].spec.parent) {
-        const Joint& a = joints_[static_cast<std::size_t>(k - 1)];
-        if (a.dof < 0) continue;
-        const vec3 ak = poses[a.spec.parent].R * a.spec.axis;
-        Jv_.col(a.dof) += ratio(a) * ak.cross(com - poses[k].origin);
-        Jw_.col(a.dof) += ratio(a) * ak;
-      }
-      M_ += bone.mass * Jv_.transpose() * Jv_ + Jw_.transpose() * Iw * Jw_;
-      h_ += Jv_.transpose() * (bone.mass * (acc_c - gravity)) +
-            Jw_.transpose() * (Iw * bias_alpha_[ub] + c.omega.cross(Iw * c.omega));
-    }
+  static kernels::BoneData<S> bone_record(const BoneSpec<S>& b) {
+    kernels::BoneData<S> d{};
+    d.mass = b.mass;
+    for (int k = 0; k < 3; ++k) d.com[k] = b.com(k);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) d.inertia[3 * r + c] = b.inertia(r, c);
+    d.inert = b.mass == S(0) && b.inertia.isZero();
+    return d;
   }
+  S* scratch() const { return scratch_.data(); }
 
   std::vector<BoneSpec<S>> bones_;
   std::vector<Joint> joints_;
   std::vector<index> dof_joint_;
   index dof_count_ = 0;
-  // scratch of the dynamics (sized once, reused every evaluation)
-  mutable Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> M_;
-  mutable Eigen::Matrix<S, Eigen::Dynamic, 1> h_, rhs_;
-  mutable Eigen::Matrix<S, 3, Eigen::Dynamic> Jv_, Jw_;
-  mutable std::vector<vec3> bias_alpha_, bias_acc_;
+  std::vector<kernels::JointData<S>> joint_data_;
+  std::vector<kernels::BoneData<S>> bone_data_;
+  mutable std::vector<S> scratch_;  ///< of the dynamics (sized with the skeleton, reused every evaluation)
 };
 
 }  // namespace sinew
