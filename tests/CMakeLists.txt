@@ -53,11 +53,15 @@ endforeach()
 add_test(NAME "compile-fail: a device policy (Cuda) in a scene"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE ${fail_src} COMMAND_EXPAND_LISTS)
 set_tests_properties("compile-fail: a device policy (Cuda) in a scene" PROPERTIES
-  PASS_REGULAR_EXPRESSION "a Scene cannot step on the GPU yet")
+  PASS_REGULAR_EXPRESSION "step it on the device with DeviceScene")
 add_test(NAME "compile-fail: a device policy (Cuda) in a tissue's pass"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_TISSUE_DEVICE ${fail_src} COMMAND_EXPAND_LISTS)
 set_tests_properties("compile-fail: a device policy (Cuda) in a tissue's pass" PROPERTIES
   PASS_REGULAR_EXPRESSION "its arrays are host memory")
+add_test(NAME "compile-fail: a tissue that does not list its arrays in a DeviceScene"
+  COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE_TISSUE ${fail_src} COMMAND_EXPAND_LISTS)
+set_tests_properties("compile-fail: a tissue that does not list its arrays in a DeviceScene" PROPERTIES
+  PASS_REGULAR_EXPRESSION "does not list its arrays")
 add_test(NAME "compile-fail: control with the right policies compiles"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} ${fail_src} COMMAND_EXPAND_LISTS)
 

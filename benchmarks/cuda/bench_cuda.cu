@@ -1,11 +1,12 @@
 // GPU benchmark: the CPU benchmarks' kernels (spring chain, rotation fit, goal gather, the grid
 // kernels' fit and gather, the symplectic update) through the Cuda policy, ns per element from
 // 1M to 10M points, with a device triad (a = b + s c) for the fraction of the card's memory
-// bandwidth each reaches.
+// bandwidth each reaches; whole DeviceScene steps (a box lattice of 1M-10M points, and the knee).
 // Timed with CUDA events around 20 launches (manual time); without a GPU it says so and exits 77.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -16,6 +17,7 @@
 #include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
 #include <sinew/kernels/update.hpp>
+#include <sinew/sinew.hpp>
 
 namespace {
 
@@ -264,6 +266,42 @@ void BM_CudaSymplecticUpdate(benchmark::State& st) {
   timed(st, n, 15.0 * sizeof(S), [&] { for_each(sinew::Cuda{}, dofs, up); });
 }
 
+/// A whole step of a DeviceScene on the GPU: a box lattice of about range(0) million points
+/// (cube side n, n^3 points; the grid kernels), no skeleton dofs, semi-implicit Euler, the energy
+/// check off (check_interval 0: it downloads sums), ns a point a step.
+template <class S>
+void BM_CudaSceneStep(benchmark::State& st) {
+  const int n = int(std::lround(std::cbrt(double(st.range(0) << 20))));
+  sinew::SceneOptions<S> o;
+  o.dt = S(5e-4);
+  o.check_interval = 0;
+  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::ShapeMatchingSkin<S>> scene(
+      sinew::Skeleton<S>{}, o,
+      sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, S(0.01), S(500), S(0.05), S(0.001))));
+  // per point: the fit and gather's arrays (BM_CudaGridFit, BM_CudaGridGather) and the update's 5 values a dof
+  const double bytes = (6 + 2 + 8 + 12 + 6 + 12 + 4 + 3 + 15) * double(sizeof(S));
+  timed(st, index(n) * n * n, bytes, [&] { scene.step(); });
+}
+
+/// The knee scene without a collision rule (the phantom's model, 3.4k values of state, dt 6e-4 s,
+/// semi-implicit Euler, the energy check every step as in knee_flexion), stepped on the GPU:
+/// microseconds a step, launch-bound at this size; real-time factor = 600 us / that.
+void BM_CudaKneeStep(benchmark::State& st) {
+  using S = double;
+  const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
+  sinew::SceneOptions<S> o;
+  o.dt = 6e-4;
+  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+      scene(model.skeleton, o, model.muscles, model.fat);
+  const index dofs = scene.dof_count();
+  timed(st, 1, 0, [&] {
+    const S a = sinew::model::flexor_activation(scene.time(), S(0.85));
+    scene.update_tissue<0>([&](auto& m) { m.set_activation(0, a), m.set_activation(1, a); });
+    scene.step();
+  });
+  st.counters["dofs"] = double(dofs);
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (const int m : {1, 2, 4, 10}) b->Arg(m);  // millions (2^20) of points
   b->UseManualTime()->Unit(benchmark::kMicrosecond);
@@ -285,6 +323,9 @@ BENCHMARK_TEMPLATE(BM_CudaGridGather, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaGridGather, double)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, double)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaSceneStep, float)->Apply(sizes);
+BENCHMARK_TEMPLATE(BM_CudaSceneStep, double)->Apply(sizes);
+BENCHMARK(BM_CudaKneeStep)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
   std::string why;

@@ -23,6 +23,7 @@
 #include "sinew/model/leg.hpp"
 #include "sinew/model/phantom.hpp"
 #include "sinew/model/polygons.hpp"
+#include "sinew/scene/device_scene.hpp"
 #include "sinew/scene/diagnostics.hpp"
 #include "sinew/scene/scene.hpp"
 #include "sinew/scene/stability.hpp"

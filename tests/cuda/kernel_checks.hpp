@@ -59,13 +59,6 @@ std::vector<S> uniform(std::mt19937& rng, std::size_t n, S lo, S hi) {
 
 // ------------------------------------------------------------------ kernels the checks launch
 
-/// The first and the last point of a chain (SpringChainAccel::boundary), as a kernel of two.
-template <class S>
-struct ChainEnds {
-  sinew::kernels::SpringChainAccel<S> chain;
-  SINEW_HD void operator()(index i) const { chain.boundary(i == 0 ? 0 : chain.n - 1); }
-};
-
 /// The rotation fit of matrix i (9 values, row-major) from the warm start q (4 values: w x y z).
 template <class S>
 struct FitRotation {
@@ -148,27 +141,13 @@ struct ChainSystem {
                                                     S(0),
                                                     n};
     for_each(dev.policy, n - 2, chain);
-    for_each(dev.policy, 2, ChainEnds<S>{chain});
+    for_each(dev.policy, 2, sinew::kernels::SpringChainEnds<S>{chain});
   }
 };
 
-/// The CPU side of every check: host memory, Serial.
-struct HostDevice {
-  sinew::Serial policy;
-  template <class T>
-  using buffer = std::vector<T>;
-  template <class T>
-  static std::vector<T> upload(const std::vector<T>& h) {
-    return h;
-  }
-  template <class T>
-  static std::vector<T> download(const std::vector<T>& b) {
-    return b;
-  }
-  template <class T>
-  static T* ptr(std::vector<T>& b) {
-    return b.data();
-  }
+/// The CPU side of every check: host memory, Serial, the CPU's arithmetic.
+struct HostDevice : sinew::HostDevice<sinew::Serial> {
+  static constexpr bool same_arithmetic = true;
 };
 
 /// A plain sum of values, for reduce.
@@ -214,7 +193,7 @@ void compare_chain(const Device& dev, sinew::kernels::SpringChainAccel<S> host, 
   chain.inv_mass = Device::ptr(di), chain.ax = Device::ptr(dax), chain.ay = Device::ptr(day),
   chain.az = Device::ptr(daz);
   for_each(dev.policy, n - 2, chain);
-  for_each(dev.policy, 2, ChainEnds<S>{chain});
+  for_each(dev.policy, 2, sinew::kernels::SpringChainEnds<S>{chain});
   // the scale of each point's terms
   const S g = std::abs(host.gx) + std::abs(host.gy) + std::abs(host.gz);
   std::vector<S> scale(np, g);
@@ -564,6 +543,131 @@ void check_knee_forces(const Device& dev) {
                                  Eigen::Matrix<S, 3, 1>(0, 0, S(-9.81))),
                 "knee muscles");
   compare_skin(dev, k.fat, k.fx, k.fv, "knee fat");
+}
+
+/// The flexors' activation at time t of the short knee runs: model::flexor_activation (peak 0.85)
+/// 0.4 s into its ramp, so that it acts from the first step (0.17) and changes every step.
+inline double knee_test_activation(double t) { return sinew::model::flexor_activation(t + 0.4, 0.85); }
+
+/// The knee scene without a collision rule (the phantom's model, dt 6e-4 s, the flexors driven by
+/// knee_test_activation), stepped `steps` times on the CPU (Scene, Serial) by
+/// knee_state.cpp's host code: the flat state, positions then velocities.
+template <class Integrator>
+std::vector<double> knee_free_on_cpu(index steps);
+
+/// The knee scene's parts for a DeviceScene, as knee_free_on_cpu builds them.
+struct KneeParts {
+  sinew::Skeleton<double> skeleton;
+  sinew::SceneOptions<double> options;
+  sinew::SpringMuscle<double> muscles;
+  sinew::ShapeMatchingSkin<double> fat;
+};
+KneeParts knee_parts();
+
+/// A short knee scene stepped on the device (DeviceScene: state, skeleton and tissue arrays in
+/// the device's memory, every pass a kernel) against the same scene on the CPU. Where the device
+/// runs the CPU's arithmetic (host memory, `same_arithmetic`) every value must be equal: the same
+/// kernels in the same order of sums. On a GPU, each force evaluation is within 128 eps s of the
+/// CPU's (compare_skin; 32 eps for the muscles, check_spring) with s <= s_max, the largest
+/// acceleration scale of the state, and each update rounds once more (2 eps of L = 0.5 m, the
+/// leg's size, or of V, the largest speed); the scene is stable at this dt, so over N steps the
+/// differences add up without growing (check_integrator's argument): positions within
+/// N (2 eps L + dt^2 128 eps s_max), velocities within N (2 eps V + dt 128 eps s_max); the check
+/// allows 8 times that. A wrong array, pointer or pass is off by the motion.
+template <class Device, class Integrator>
+void check_device_scene(const Device& dev) {
+  using S = double;
+  const index steps = 50;
+  const std::vector<S> cpu = knee_free_on_cpu<Integrator>(steps);
+  KneeParts k = knee_parts();
+  sinew::DeviceScene<Device, Integrator, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
+      k.skeleton, k.options, k.muscles, k.fat, Integrator{}, dev);
+  const std::vector<S> start = [&] {
+    auto s = const_cast<typename decltype(scene)::host_scene&>(scene.host()).state();
+    std::vector<S> out(s.q, s.q + s.n);
+    out.insert(out.end(), s.v, s.v + s.n);
+    return out;
+  }();
+  for (index i = 0; i < steps; ++i) {
+    const S a = knee_test_activation(scene.time());
+    scene.template update_tissue<0>([&](auto& m) {
+      for (const index f : {0, 1}) m.set_activation(f, a);
+    });
+    scene.step();
+  }
+  auto& host = const_cast<typename decltype(scene)::host_scene&>(scene.download());
+  const sinew::StateView<S> s = host.state();
+  std::vector<S> got(s.q, s.q + s.n);
+  got.insert(got.end(), s.v, s.v + s.n);
+  REQUIRE(got.size() == cpu.size());
+  CHECK(scene.step_count() == steps);
+  CHECK(host.step_count() == steps);
+  // it moved: the knee began to flex and the fat to swing
+  S moved = 0, speed = 0;
+  for (std::size_t i = 0; i < cpu.size(); ++i) {
+    moved = std::max(moved, std::abs(cpu[i] - start[i]));
+    if (i >= std::size_t(s.n)) speed = std::max(speed, std::abs(cpu[i]));
+  }
+  CHECK(moved > 1e-4);
+  if constexpr (Device::same_arithmetic) {
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < cpu.size(); ++i) differ += cpu[i] != got[i];
+    CHECK(differ == 0);
+  }
+  // the largest acceleration scale of the last state: the fat's (compare_skin's s_i), the muscles' k l / m
+  const S dt = k.options.dt;
+  S s_max = 9.81;
+  {
+    const sinew::ShapeMatchingSkin<S>& fat = host.template tissue<1>();
+    const sinew::Points<const S> fx = host.template positions<1>(), fv = host.template velocities<1>();
+    const auto fit = fat.fit_kernel(fx, fv);
+    std::vector<S> a(std::size_t(3 * fat.point_count()));
+    const auto gather = fat.goal_kernel(fx, fv, sinew::points_in_blocks(a.data(), fat.point_count()),
+                                        Eigen::Matrix<S, 3, 1>(0, 0, -9.81));
+    for (const S v : acceleration_scale(fit, gather, fx, fv, Eigen::Matrix<S, 3, 1>(0, 0, -9.81)))
+      s_max = std::max(s_max, v);
+    const sinew::SpringMuscle<S>& m = host.template tissue<0>();
+    for (index j = 0; j + 1 < m.point_count(); ++j)
+      s_max = std::max(s_max, m.spring_stiffness()[std::size_t(j)] * S(0.5) * m.inverse_mass()[std::size_t(j + 1)]);
+  }
+  const S n = S(steps), e = eps<S>;
+  const S tol_q = 8 * n * (2 * e * S(0.5) + dt * dt * 128 * e * s_max),
+          tol_v = 8 * n * (2 * e * speed + dt * 128 * e * s_max);
+  std::vector<S> scale(cpu.size());
+  for (std::size_t i = 0; i < cpu.size(); ++i) scale[i] = i < std::size_t(s.n) ? tol_q : tol_v;
+  require_close("device scene: state after " + std::to_string(steps) + " steps", cpu, got, scale, S(1));
+}
+
+/// The step at which the knee scene without a collision rule, at time step dt, throws Unstable
+/// on the CPU (Scene, Serial; knee_state.cpp), and what it says; -1 if it does not within `steps`.
+std::pair<index, std::string> knee_unstable_on_cpu(double dt, index steps);
+
+/// A device scene that blows up (dt = 2e-2 s, ten times suggest_dt's estimate for the knee and
+/// beyond 2/omega of its stiffest fat) throws Unstable from the device's energy check, naming a
+/// point, after downloading the state; where the device runs the CPU's arithmetic, at the step
+/// and with the message of the CPU's scene.
+template <class Device>
+void check_device_scene_unstable(const Device& dev) {
+  using S = double;
+  const S dt = 2e-2;
+  const index steps = 200;
+  KneeParts k = knee_parts();
+  k.options.dt = dt;
+  sinew::DeviceScene<Device, sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
+      k.skeleton, k.options, k.muscles, k.fat, sinew::SemiImplicitEuler{}, dev);
+  std::string message;
+  try {
+    while (scene.step_count() < steps) scene.step();
+  } catch (const sinew::Unstable& u) {
+    message = u.what();
+  }
+  INFO(message);
+  CHECK(message.find("point") != std::string::npos);
+  if constexpr (Device::same_arithmetic) {
+    const auto [at, what] = knee_unstable_on_cpu(dt, steps);
+    CHECK(at == scene.step_count());
+    CHECK(what == message);
+  }
 }
 
 /// Each integrator's update kernel on random arrays: one or two roundings per output of values

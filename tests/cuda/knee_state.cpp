@@ -39,4 +39,43 @@ KneeState knee_after_flexion() {
           scene.joint_angle(scene.skeleton().joint_index(sinew::model::LegNames::knee))};
 }
 
+KneeParts knee_parts() {
+  const auto model = sinew::model::knee_model_from_slices<double>(sinew::model::leg_phantom());
+  sinew::SceneOptions<double> o;
+  o.dt = 6e-4;
+  return {model.skeleton, o, model.muscles, model.fat};
+}
+
+template <class Integrator>
+using KneeFree = sinew::Scene<Integrator, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<double>,
+                              sinew::ShapeMatchingSkin<double>>;
+
+template <class Integrator>
+std::vector<double> knee_free_on_cpu(index steps) {
+  const KneeParts k = knee_parts();
+  KneeFree<Integrator> scene(k.skeleton, k.options, k.muscles, k.fat);
+  for (index i = 0; i < steps; ++i) {
+    for (const index f : {0, 1}) scene.template tissue<0>().set_activation(f, knee_test_activation(scene.time()));
+    scene.step();
+  }
+  const sinew::StateView<double> s = scene.state();
+  std::vector<double> out(s.q, s.q + s.n);
+  out.insert(out.end(), s.v, s.v + s.n);
+  return out;
+}
+template std::vector<double> knee_free_on_cpu<sinew::SemiImplicitEuler>(index);
+template std::vector<double> knee_free_on_cpu<sinew::RK4>(index);
+
+std::pair<index, std::string> knee_unstable_on_cpu(double dt, index steps) {
+  KneeParts k = knee_parts();
+  k.options.dt = dt;
+  KneeFree<sinew::SemiImplicitEuler> scene(k.skeleton, k.options, k.muscles, k.fat);
+  try {
+    while (scene.step_count() < steps) scene.step();
+  } catch (const sinew::Unstable& u) {
+    return {scene.step_count(), u.what()};
+  }
+  return {-1, ""};
+}
+
 }  // namespace cuda_checks

@@ -11,22 +11,8 @@
 #include "kernel_checks.hpp"
 
 /// The GPU, through the Cuda policy.
-struct TestDevice {
-  sinew::Cuda policy;
-  template <class T>
-  using buffer = sinew::DeviceBuffer<T>;
-  template <class T>
-  static buffer<T> upload(const std::vector<T>& h) {
-    return buffer<T>(h);
-  }
-  template <class T>
-  static std::vector<T> download(const buffer<T>& b) {
-    return b.download();
-  }
-  template <class T>
-  static T* ptr(buffer<T>& b) {
-    return b.data();
-  }
+struct TestDevice : sinew::CudaDevice {
+  static constexpr bool same_arithmetic = false;  ///< another compiler's roundings (fused multiply-adds)
 };
 inline const TestDevice& test_device() {
   static const TestDevice d{};

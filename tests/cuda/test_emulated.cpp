@@ -20,8 +20,8 @@ T reduce(const Backwards&, sinew::index n, T zero, const F& f) {
 #include "kernel_checks.hpp"
 
 /// Host memory in the device's place.
-struct TestDevice : cuda_checks::HostDevice {
-  emulated::Backwards policy;
+struct TestDevice : sinew::HostDevice<emulated::Backwards> {
+  static constexpr bool same_arithmetic = true;  ///< the CPU's kernels, sums in the CPU's order
 };
 inline const TestDevice& test_device() {
   static const TestDevice d{};

@@ -1,5 +1,5 @@
-// Must not compile unless SINEW_FAIL_OK is defined: each SINEW_FAIL_* puts a wrong policy in a
-// slot of the scene, which the scene rejects with its static_assert message.
+// Must not compile where a SINEW_FAIL_* is defined: each puts a wrong policy in a slot of the
+// scene, which the scene rejects with its static_assert message; without one it compiles.
 #include <sinew/sinew.hpp>
 
 using S = double;
@@ -38,6 +38,14 @@ void pass(const M& m) {
 }
 template void pass<user::OnDevice>(const M&);
 using Bad = M;
+#elif defined(SINEW_FAIL_DEVICE_TISSUE)
+// a tissue that does not list its arrays, in a scene stepped on a device
+struct Unlisted : M {
+  using M::M;
+  template <class F>
+  void visit_arrays(F&&) const = delete;
+};
+using Bad = sinew::DeviceScene<sinew::HostDevice<>, sinew::RK4, Unlisted>;
 #else
 using Bad = sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, M>;
 #endif

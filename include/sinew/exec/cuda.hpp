@@ -138,6 +138,25 @@ class DeviceBuffer {
   index size_ = 0;
 };
 
+/// The GPU as a DeviceScene's device (scene/device_scene.hpp): the Cuda policy over DeviceBuffers.
+struct CudaDevice {
+  Cuda policy;
+  template <class T>
+  using buffer = DeviceBuffer<T>;
+  template <class T>
+  static buffer<T> upload(const std::vector<T>& host) {
+    return buffer<T>(host);
+  }
+  template <class T>
+  static std::vector<T> download(const buffer<T>& b) {
+    return b.download();
+  }
+  template <class T>
+  static T* ptr(buffer<T>& b) {
+    return b.data();
+  }
+};
+
 /// Whether a CUDA device can run kernels here. Where not, `reason` (if given) gets CUDA's
 /// message (no driver, no device), for a test to report itself skipped.
 inline bool cuda_device_available(std::string* reason = nullptr) {

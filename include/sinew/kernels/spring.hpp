@@ -4,6 +4,8 @@
 
 #include "sinew/core/config.hpp"
 #include "sinew/core/math.hpp"
+#include "sinew/core/view.hpp"
+#include "sinew/kernels/skeleton.hpp"
 
 namespace sinew::kernels {
 
@@ -96,6 +98,80 @@ struct SpringChainAccel {
       fx -= sx, fy -= sy, fz -= sz;
     }
     write(p, fx, fy, fz);
+  }
+};
+
+/// The first (i = 0) and the last point (i = 1) of the chains, SpringChainAccel::boundary, as a pass of two.
+template <class S>
+struct SpringChainEnds {
+  SpringChainAccel<S> chain;
+  SINEW_HD void operator()(index i) const { chain.boundary(i == 0 ? 0 : chain.n - 1); }
+};
+
+/// An attached chain end that pulls on a moving bone: the force of spring `spring` on its point
+/// `point` (sign +1 at the spring's first point, -1 at its second), \f$ F = \pm T\,\hat u \f$.
+struct ChainEnd {
+  index point, spring, bone;
+  int sign;
+};
+
+/// The force an attached end exerts on its bone, from the spring that ends there (Eq. 1's tension).
+template <class S>
+SINEW_HD inline void chain_end_force(const ChainEnd& e, const S* x, const S* y, const S* z, const S* vx, const S* vy,
+                                     const S* vz, const S* k, const S* rest_eff, const S* damping, S f[3]) {
+  const index j = e.spring;
+  const S d[3] = {x[j + 1] - x[j], y[j + 1] - y[j], z[j + 1] - z[j]};
+  const SpringTerms<S> s = spring_terms(d[0], d[1], d[2], vx[j + 1] - vx[j], vy[j + 1] - vy[j], vz[j + 1] - vz[j]);
+  const S t = spring_tension(s, k[j], rest_eff[j], damping[j]);
+  const S inv = detail::safe_inverse(s.length);
+  for (int c = 0; c < 3; ++c) {
+    const S fc = t * d[c] * inv;
+    f[c] = e.sign > 0 ? fc : -fc;
+  }
+}
+
+/// The joint torques of the attached ends, added to tau in the ends' order (the order a host
+/// sum takes): \f$ \tau \mathrel{+}= J^T F \f$ of each end's force (SkeletonModel::add_point_force).
+/// A pass of one index: one thread sums every end.
+template <class S>
+struct ChainEndTorques {
+  const ChainEnd* ends;
+  index count;
+  const S *x, *y, *z, *vx, *vy, *vz, *k, *rest_eff, *damping;
+  SkeletonModel<S> skeleton;
+  const Pose<S>* poses;
+  S* tau;
+  SINEW_HD void operator()(index) const {
+    for (index i = 0; i < count; ++i) {
+      S f[3];
+      chain_end_force(ends[i], x, y, z, vx, vy, vz, k, rest_eff, damping, f);
+      const index p = ends[i].point;
+      skeleton.add_point_force(poses, ends[i].bone, Eigen::Matrix<S, 3, 1>(x[p], y[p], z[p]),
+                               Eigen::Matrix<S, 3, 1>(f[0], f[1], f[2]), tau);
+    }
+  }
+};
+
+/// Point i's kinetic and gravitational energy and, for the spring from i to i + 1, its elastic
+/// energy \f$ \tfrac12 k (l - L)^2 \f$ and the active power \f$ -a F_{\max} \dot l \f$ (a reduction's term).
+template <class S, class Energy>
+struct SpringChainEnergy {
+  Points<const S> x, v;
+  const S *mass, *k, *rest, *active, *damping;
+  S gx, gy, gz;
+  index n;
+  SINEW_HD Energy operator()(index i) const {
+    Energy e;
+    const S vx = v.x[i], vy = v.y[i], vz = v.z[i];
+    e.kinetic = S(0.5) * mass[i] * (vx * vx + vy * vy + vz * vz);
+    e.gravity = -mass[i] * (gx * x.x[i] + gy * x.y[i] + gz * x.z[i]);
+    if (i + 1 < n && (k[i] > 0 || damping[i] > 0)) {
+      const SpringTerms<S> s = spring_terms(x.x[i + 1] - x.x[i], x.y[i + 1] - x.y[i], x.z[i + 1] - x.z[i],
+                                            v.x[i + 1] - vx, v.y[i + 1] - vy, v.z[i + 1] - vz);
+      e.elastic = S(0.5) * k[i] * (s.length - rest[i]) * (s.length - rest[i]);
+      e.active_power = -active[i] * s.rate;
+    }
+    return e;
   }
 };
 

@@ -2,6 +2,7 @@
 // execution policy, chosen at compile time, and the step that runs them in order.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -47,6 +48,36 @@ struct SceneEnergy {
 };
 
 namespace detail {
+
+/// The blow-up bound of docs/model.md, "Instability": the energy may rise above its start by the
+/// actuators' work (trapezoid rule over the checked steps) and the collision rule's, plus
+/// `tolerance` times the energy in play. Shared by Scene and DeviceScene.
+template <class S>
+struct EnergyBound {
+  SceneEnergy<S> start;
+  S power = 0, active_work = 0, constraint_work = 0, scale = 1;
+
+  /// Takes e as the start, with the energy scale `energy_scale`; the work done so far is reset.
+  void reset(const SceneEnergy<S>& e, S energy_scale) {
+    start = e;
+    start.active_work = 0;
+    power = e.active_power;
+    active_work = constraint_work = 0;
+    scale = energy_scale;
+  }
+  /// Adds the active work since the last check (`steps` steps of dt ago) at the energy e now, and
+  /// returns {excess, bound}: the state is unstable where excess > bound.
+  std::pair<S, S> check(const SceneEnergy<S>& e, S dt, S steps, S tolerance) {
+    using std::abs;
+    active_work += S(0.5) * (power + e.active_power) * dt * steps;
+    power = e.active_power;
+    const S excess = (e.total() - start.total()) - active_work - constraint_work;
+    // the integrator's error grows with the energy in play: the scale, plus what the
+    // actuators and the collision rule have put in
+    return {excess, tolerance * (scale + abs(active_work) + abs(constraint_work))};
+  }
+};
+
 template <class T, class = void>
 struct scalar_of {
   using type = double;  // not a tissue: the scene's static_assert names the problem
@@ -106,8 +137,8 @@ class BasicScene {
                 "`reduce(exec, n, zero, term)` must be found for it; see docs/concepts/execution.md");
   static_assert(!runs_on_device_v<Exec>,
                 "sinew::Scene: the execution policy runs kernels on device memory (Cuda), and a Scene keeps its state, "
-                "tissues and skeleton in host memory: a Scene cannot step on the GPU yet. Launch the kernels on "
-                "DeviceBuffers with for_each(Cuda{}, n, kernel); see docs/concepts/execution.md");
+                "tissues and skeleton in host memory: step it on the device with DeviceScene<CudaDevice, Integrator, "
+                "Tissues...> (sinew/scene/device_scene.hpp); see docs/concepts/execution.md");
   static_assert((is_tissue_v<Tissues> && ...),
                 "sinew::Scene: a tissue argument is not a Tissue model; see docs/concepts/tissue.md");
   static_assert((std::is_same_v<typename detail::scalar_of<Tissues>::type, S> && ...),
@@ -161,9 +192,8 @@ class BasicScene {
     });
     constrain(state());
     current_poses_ = poses_;
-    energy0_ = energy();
-    power_ = energy0_.active_power;
-    energy_scale_ = compute_energy_scale();
+    const SceneEnergy<S> e0 = energy();
+    bound_.reset(e0, compute_energy_scale(e0));
   }
 
   // --- the System concept (what an integrator drives) ---
@@ -210,13 +240,7 @@ class BasicScene {
     integrator_.step(*this, integrator_exec(), time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
     // derived geometry (muscle surfaces) follows the new state, then the collision rule
-    if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) {
-      skeleton_.forward(joints_q(), joints_v(), current_poses_.data());
-      for_each_tissue([&](auto& t, std::size_t i) {
-        if constexpr (detail::has_after_step<std::decay_t<decltype(t)>>::value)
-          t.after_step(current_poses_.data(), points(static_cast<const S*>(q_.data()), i));
-      });
-    }
+    if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) follow_state();
     const bool checked = options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0;
     std::optional<SceneEnergy<S>> after;  // the energy after the rule, where the step is checked
     if constexpr (Collision::active) {
@@ -226,7 +250,7 @@ class BasicScene {
         const S before = energy().total();
         resolve_collisions();
         after = energy();
-        constraint_work_ += after->total() - before;
+        bound_.constraint_work += after->total() - before;
       } else {
         resolve_collisions();
       }
@@ -234,6 +258,17 @@ class BasicScene {
     time_ += options_.dt;
     ++steps_;
     if (checked) check(after ? *after : energy());
+  }
+
+  /// Replaces the state with n = dof_count() positions q and velocities v (a state stepped
+  /// elsewhere: DeviceScene's download), and the clock with `time` and `steps`; the bone poses and
+  /// derived geometry (muscle surfaces) follow it. The energy bound keeps its reference and work.
+  void load_state(const S* q, const S* v, S time, index steps) {
+    std::copy(q, q + n_, q_.begin());
+    std::copy(v, v + n_, v_.begin());
+    time_ = time;
+    steps_ = steps;
+    follow_state();
   }
 
   /// Steps until `duration` more seconds have passed (rounded to whole steps).
@@ -332,24 +367,62 @@ class BasicScene {
       e.gravity += te.gravity;
       e.active_power += te.active_power;
     });
-    e.active_work = active_work_;
+    e.active_work = bound_.active_work;
     return e;
   }
   /// Takes the current state as the start of the energy bound. Call it after changing the
   /// state by hand (state(), visit_tissues), which the bound cannot tell from a blow-up.
   void reset_energy_reference() {
-    energy0_ = energy();
-    energy0_.active_work = 0;
-    active_work_ = 0;
-    constraint_work_ = 0;
-    power_ = energy0_.active_power;
-    energy_scale_ = compute_energy_scale();
+    const SceneEnergy<S> e0 = energy();
+    bound_.reset(e0, compute_energy_scale(e0));
   }
   /// Energy the collision rule has added since the start (positive when it stretched tissue) [J].
-  S constraint_work() const { return constraint_work_; }
+  S constraint_work() const { return bound_.constraint_work; }
 
   /// The energy scale that the blow-up bound is a fraction of [J].
-  S energy_scale() const { return energy_scale_; }
+  S energy_scale() const { return bound_.scale; }
+
+  /// The tissue point with the largest speed, or the fastest joint if the scene has no points:
+  /// its description and element (what Unstable names).
+  std::pair<std::string, index> fastest_point() const {
+    index best = -1;
+    S best_speed = -1;
+    for_each_tissue([&](const auto& t, std::size_t k) {
+      const Points<const S> v = points(v_.data(), k);
+      for (index p = 0; p < t.point_count(); ++p) {
+        const S sp = v.get(p).squaredNorm();
+        if (sp > best_speed) best_speed = sp, best = offset_[k] + p;
+      }
+    });
+    // a scene without tissue points names its fastest joint
+    if (best < 0)
+      for (index d = 0; d < skeleton_.dof_count(); ++d) {
+        const S sp = joints_v()[d] * joints_v()[d];
+        if (sp > best_speed) best_speed = sp, best = joint_offset_ + d;
+      }
+    return best < 0 ? std::pair<std::string, index>{"scene", -1} : locate(best);
+  }
+
+  /// Throws Unstable naming the first value of the state that is not finite (or, if all are, the energy).
+  [[noreturn]] void throw_nonfinite() const {
+    for (index i = 0; i < n_; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      if (detail::is_finite_hd(q_[u]) && detail::is_finite_hd(v_[u])) continue;
+      const auto [where, element] = locate(i);
+      throw Unstable(steps_, where, element,
+                     std::string(detail::is_finite_hd(q_[u]) ? "velocity" : "position") + " is not finite");
+    }
+    throw Unstable(steps_, "scene", -1, "energy is not finite");
+  }
+
+  /// Throws Unstable for an energy `excess` above the start and the work done, beyond `bound` [J].
+  [[noreturn]] void throw_energy_rise(S excess, S bound) const {
+    const auto [where, element] = fastest_point();
+    throw Unstable(steps_, where, element,
+                   "energy rose " + std::to_string(double(excess)) + " J above the start plus the active work (bound " +
+                       std::to_string(double(bound)) +
+                       " J); fastest element named; reduce dt below 2/omega of the stiffest spring (docs/model.md)");
+  }
 
  private:
   template <class F>
@@ -391,8 +464,8 @@ class BasicScene {
 
   /// Sum of the tissues' energy scales, twice each bone's weight times its reach from the root,
   /// and the initial kinetic and elastic energy.
-  S compute_energy_scale() const {
-    S e = energy0_.kinetic + energy0_.elastic;
+  S compute_energy_scale(const SceneEnergy<S>& start) const {
+    S e = start.kinetic + start.elastic;
     const std::vector<Pose<S>> p = poses();
     for (index b = 1; b < skeleton_.bone_count(); ++b) {
       const BoneSpec<S>& bone = skeleton_.bone(b);
@@ -404,39 +477,22 @@ class BasicScene {
     return e > 0 ? e : S(1);
   }
 
+  /// The bone poses and the tissues' derived geometry (muscle surfaces) follow the state.
+  void follow_state() {
+    skeleton_.forward(joints_q(), joints_v(), current_poses_.data());
+    for_each_tissue([&](auto& t, std::size_t i) {
+      if constexpr (detail::has_after_step<std::decay_t<decltype(t)>>::value)
+        t.after_step(current_poses_.data(), points(static_cast<const S*>(q_.data()), i));
+    });
+  }
+
   /// NaN/Inf and energy checks after a step, on the energy `e` of the state now (docs/model.md,
   /// "Instability").
   void check(const SceneEnergy<S>& e) {
-    if (!detail::is_finite_hd(e.total()) || !detail::is_finite_hd(e.active_work)) {
-      throw_nonfinite();
-    }
-    // active work by the trapezoid rule over the checked interval
-    const S p = e.active_power;
-    active_work_ += S(0.5) * (power_ + p) * options_.dt * S(options_.check_interval);
-    power_ = p;
-    const S excess = (e.total() - energy0_.total()) - active_work_ - constraint_work_;
-    // the integrator's error grows with the energy in play: the scale, plus what the
-    // actuators and the collision rule have put in
-    using std::abs;
-    const S bound = options_.energy_tolerance * (energy_scale_ + abs(active_work_) + abs(constraint_work_));
-    if (excess > bound) {
-      const auto [where, element] = fastest_point();
-      throw Unstable(steps_, where, element,
-                     "energy rose " + std::to_string(double(excess)) +
-                         " J above the start plus the active work (bound " + std::to_string(double(bound)) +
-                         " J); fastest element named; reduce dt below 2/omega of the stiffest spring (docs/model.md)");
-    }
-  }
-
-  [[noreturn]] void throw_nonfinite() const {
-    for (index i = 0; i < n_; ++i) {
-      const auto u = static_cast<std::size_t>(i);
-      if (detail::is_finite_hd(q_[u]) && detail::is_finite_hd(v_[u])) continue;
-      const auto [where, element] = locate(i);
-      throw Unstable(steps_, where, element,
-                     std::string(detail::is_finite_hd(q_[u]) ? "velocity" : "position") + " is not finite");
-    }
-    throw Unstable(steps_, "scene", -1, "energy is not finite");
+    if (!detail::is_finite_hd(e.total())) throw_nonfinite();
+    const auto [excess, bound] = bound_.check(e, options_.dt, S(options_.check_interval), options_.energy_tolerance);
+    if (!detail::is_finite_hd(bound_.active_work)) throw_nonfinite();
+    if (excess > bound) throw_energy_rise(excess, bound);
   }
 
   /// The tissue and element that flat entry i belongs to.
@@ -454,26 +510,6 @@ class BasicScene {
       }
     });
     return r;
-  }
-
-  /// The point with the largest speed, or the fastest joint if the scene has no points.
-  std::pair<std::string, index> fastest_point() const {
-    index best = -1;
-    S best_speed = -1;
-    for_each_tissue([&](const auto& t, std::size_t k) {
-      const Points<const S> v = points(v_.data(), k);
-      for (index p = 0; p < t.point_count(); ++p) {
-        const S sp = v.get(p).squaredNorm();
-        if (sp > best_speed) best_speed = sp, best = offset_[k] + p;
-      }
-    });
-    // a scene without tissue points names its fastest joint
-    if (best < 0)
-      for (index d = 0; d < skeleton_.dof_count(); ++d) {
-        const S sp = joints_v()[d] * joints_v()[d];
-        if (sp > best_speed) best_speed = sp, best = joint_offset_ + d;
-      }
-    return best < 0 ? std::pair<std::string, index>{"scene", -1} : locate(best);
   }
 
   Skeleton<S> skeleton_;
@@ -501,8 +537,7 @@ class BasicScene {
   std::vector<S> tau_;
   S time_ = 0;
   index steps_ = 0;
-  SceneEnergy<S> energy0_;
-  S power_ = 0, active_work_ = 0, constraint_work_ = 0, energy_scale_ = 1;
+  detail::EnergyBound<S> bound_;
 };
 
 /// A scene whose scalar is that of its first tissue (double if it has none):

@@ -7,12 +7,34 @@
 
 #include <Eigen/Core>
 
+#include "sinew/core/arrays.hpp"
+#include "sinew/core/config.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/exec/concept.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 
 namespace sinew {
+
+namespace kernels {
+/// Entry j of a list of attached points: point `point[j]` takes the position and velocity of
+/// `local[3 j..3 j + 2]` in the frame of bone `bone[j]`, \f$ x = R\,l + o,\; v = v_o + \omega \times (x - o) \f$.
+template <class S>
+struct MoveAttached {
+  const Pose<S>* poses;
+  const index* point;
+  const index* bone;
+  const S* local;
+  Points<S> x, v;
+  SINEW_HD void operator()(index j) const {
+    const Pose<S>& pose = poses[bone[j]];
+    const Eigen::Matrix<S, 3, 1> w =
+        pose.point(Eigen::Matrix<S, 3, 1>(local[3 * j], local[3 * j + 1], local[3 * j + 2]));
+    x.set(point[j], w);
+    v.set(point[j], pose.point_velocity(w));
+  }
+};
+}  // namespace kernels
 
 /// Point `point(j)` sits at `local(j)` in the frame of bone `bone(j)`; each point at most once.
 template <class S>
@@ -24,12 +46,15 @@ class BoneAttachments {
   void add(index point, index bone, const vec3& local) {
     point_.push_back(point);
     bone_.push_back(bone);
-    local_.push_back(local);
+    for (int k = 0; k < 3; ++k) local_.push_back(local(k));
   }
   index size() const { return static_cast<index>(point_.size()); }
   index point(index j) const { return point_[static_cast<std::size_t>(j)]; }
   index bone(index j) const { return bone_[static_cast<std::size_t>(j)]; }
-  const vec3& local(index j) const { return local_[static_cast<std::size_t>(j)]; }
+  vec3 local(index j) const {
+    const auto k = static_cast<std::size_t>(3 * j);
+    return {local_[k], local_[k + 1], local_[k + 2]};
+  }
 
   /// Throws InvalidInput naming `what` and the point if a point of [0, points) is attached twice or is out of range.
   void require_distinct(index points, const std::string& what) const {
@@ -43,23 +68,22 @@ class BoneAttachments {
 
   /// Sets each attached point's position and velocity from its bone's pose: one pass under exec,
   /// entry j on the thread that a pass of size() indices gives j, so that entries in point order
-  /// go to about the threads that the tissue's point passes give their points.
-  template <class Exec>
-  void apply(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
-    const index* pt = point_.data();
-    const index* b = bone_.data();
-    const vec3* l = local_.data();
-    for_each(exec, size(), [=](index j) {
-      const Pose<S>& pose = poses[b[j]];
-      const vec3 w = pose.point(l[j]);
-      x.set(pt[j], w);
-      v.set(pt[j], pose.point_velocity(w));
-    });
+  /// go to about the threads that the tissue's point passes give their points. `arrays` maps this
+  /// list's vectors to the memory the pass reads (HostArrays, or a device mirror under a device policy).
+  template <class Exec, class Arrays = HostArrays>
+  void apply(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v, const Arrays& arrays = {}) const {
+    for_each(exec, size(), kernels::MoveAttached<S>{poses, arrays(point_), arrays(bone_), arrays(local_), x, v});
+  }
+
+  /// Calls f(vector, false) for each array that apply() reads (none is written by a kernel).
+  template <class F>
+  void visit_arrays(F&& f) const {
+    f(point_, false), f(bone_, false), f(local_, false);
   }
 
  private:
   std::vector<index> point_, bone_;
-  std::vector<vec3> local_;
+  std::vector<S> local_;  ///< 3 per entry
 };
 
 }  // namespace sinew

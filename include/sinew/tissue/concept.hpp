@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "sinew/core/config.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/exec/concept.hpp"
 #include "sinew/exec/serial.hpp"
@@ -21,7 +22,7 @@ struct TissueEnergy {
   S kinetic = 0, elastic = 0, gravity = 0;
   /// Rate at which contraction forces do work on the tissue (positive while it shortens).
   S active_power = 0;
-  TissueEnergy operator+(const TissueEnergy& o) const {
+  SINEW_HD TissueEnergy operator+(const TissueEnergy& o) const {
     return {kinetic + o.kinetic, elastic + o.elastic, gravity + o.gravity, active_power + o.active_power};
   }
 };

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "sinew/core/arrays.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/geometry/closest.hpp"
@@ -179,17 +180,23 @@ class ShapeMatchingSkin {
 
   /// Fits every element, then gathers each point's goal force.
   template <class Exec>
-  void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    static_assert(!runs_on_device_v<Exec>,
-                  "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
-                  "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
+  void accelerations(const Exec& exec, S t, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    accelerations(exec, HostArrays{}, t, x, v, a, g);
+  }
+  /// The same, the kernels reading this tissue's arrays where `arrays` has them (HostArrays, or a
+  /// device mirror under a device policy).
+  template <class Exec, class Arrays>
+  void accelerations(const Exec& exec, const Arrays& arrays, S, Points<const S> x, Points<const S> v, Points<S> a,
+                     const vec3& g) const {
+    require_memory<Exec, Arrays>();
     if (uses_grid()) {
-      grid_accelerations(exec, x, v, a, g);
+      fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
+      for_each(exec, point_count(), grid_goal_kernel(arrays, x, v, a, g));
       return;
     }
     // the common counts as constants, so that both loops vectorise
-    fit_pass<kernels::ElementFit>(exec, element_count(), fit_kernel(x, v));
-    const kernels::PointGoalAccel<S> gather = goal_kernel(x, v, a, g);
+    fit_pass<kernels::ElementFit>(exec, element_count(), fit_kernel(arrays, x, v));
+    const kernels::PointGoalAccel<S> gather = goal_kernel(arrays, x, v, a, g);
     // a box lattice's inner points are in 8 elements, a layered lattice's (one layer) in 4
     if (entries_ == 8)
       for_each(exec, point_count(), kernels::PointGoalAccel<S, 8>{gather});
@@ -201,33 +208,46 @@ class ShapeMatchingSkin {
 
   /// The general kernels (not uses_grid(), whose skin keeps none of their arrays; throws InvalidInput otherwise).
   kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
+    return fit_kernel(HostArrays{}, x, v);
+  }
+  template <class Arrays>
+  kernels::ElementFit<S> fit_kernel(const Arrays& arrays, Points<const S> x, Points<const S> v) const {
     require_kernels(false);
     kernels::ElementFit<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.elements = element_count();
-    k.verts = verts_.data(), k.rx = rx_.data(), k.ry = ry_.data(), k.rz = rz_.data();
-    k.k = spec_.stiffness.data(), k.damping = spec_.damping.data();
-    k.qw = qw_.data(), k.qx = qx_.data(), k.qy = qy_.data(), k.qz = qz_.data();
-    k.cx = cx_.data(), k.cy = cy_.data(), k.cz = cz_.data();
-    k.pull_x = px_.data(), k.pull_y = py_.data(), k.pull_z = pz_.data();
+    k.verts = arrays(verts_), k.rx = arrays(rx_), k.ry = arrays(ry_), k.rz = arrays(rz_);
+    k.k = arrays(spec_.stiffness), k.damping = arrays(spec_.damping);
+    k.qw = arrays(qw_), k.qx = arrays(qx_), k.qy = arrays(qy_), k.qz = arrays(qz_);
+    k.cx = arrays(cx_), k.cy = arrays(cy_), k.cz = arrays(cz_);
+    k.pull_x = arrays(px_), k.pull_y = arrays(py_), k.pull_z = arrays(pz_);
     k.iterations = spec_.iterations;
     return k;
   }
   /// The grid kernels (uses_grid() only): the fit runs over [0, grid_fit_count()), the gather over the points.
   kernels::GridFit<S> grid_fit_kernel(Points<const S> x, Points<const S> v) const {
+    return grid_fit_kernel(HostArrays{}, x, v);
+  }
+  template <class Arrays>
+  kernels::GridFit<S> grid_fit_kernel(const Arrays& arrays, Points<const S> x, Points<const S> v) const {
     require_kernels(true);
     kernels::GridFit<S> k;
     grid_common(k, x, v);
-    k.k = grid_k_.data(), k.damping = grid_d_.data(), k.q = grid_q_.data(), k.goal = grid_goal_.data();
+    k.k = arrays(grid_k_), k.damping = arrays(grid_d_), k.q = arrays(grid_q_), k.goal = arrays(grid_goal_);
     k.iterations = spec_.iterations;
     return k;
   }
   kernels::GridGoalAccel<S> grid_goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    return grid_goal_kernel(HostArrays{}, x, v, a, g);
+  }
+  template <class Arrays>
+  kernels::GridGoalAccel<S> grid_goal_kernel(const Arrays& arrays, Points<const S> x, Points<const S> v, Points<S> a,
+                                             const vec3& g) const {
     require_kernels(true);
     kernels::GridGoalAccel<S> k;
     grid_common(k, x, v);
-    k.goal = grid_goal_.data();
-    k.k_sum = k_sum_.data(), k.d_sum = d_sum_.data(), k.share = share_.data(), k.inv_mass = inv_mass_.data();
+    k.goal = arrays(grid_goal_);
+    k.k_sum = arrays(k_sum_), k.d_sum = arrays(d_sum_), k.share = arrays(share_), k.inv_mass = arrays(inv_mass_);
     k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
     return k;
   }
@@ -237,12 +257,17 @@ class ShapeMatchingSkin {
   index grid_fit_count() const { return uses_grid() ? grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1 : 0; }
 
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    return goal_kernel(HostArrays{}, x, v, a, g);
+  }
+  template <class Arrays>
+  kernels::PointGoalAccel<S> goal_kernel(const Arrays& arrays, Points<const S> x, Points<const S> v, Points<S> a,
+                                         const vec3& g) const {
     require_kernels(false);
     kernels::PointGoalAccel<S> k;
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
-    k.points = point_count(), k.entries = entries_, k.slot = slot_.data();
-    k.pull_x = px_.data(), k.pull_y = py_.data(), k.pull_z = pz_.data();
-    k.k_sum = k_sum_.data(), k.d_sum = d_sum_.data(), k.share = share_.data(), k.inv_mass = inv_mass_.data();
+    k.points = point_count(), k.entries = entries_, k.slot = arrays(slot_);
+    k.pull_x = arrays(px_), k.pull_y = arrays(py_), k.pull_z = arrays(pz_);
+    k.k_sum = arrays(k_sum_), k.d_sum = arrays(d_sum_), k.share = arrays(share_), k.inv_mass = arrays(inv_mass_);
     k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
     return k;
   }
@@ -262,13 +287,14 @@ class ShapeMatchingSkin {
     return best;
   }
 
-  /// Moves the attached points with their bones, in one pass under exec.
-  template <class Exec>
-  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+  /// Moves the attached points with their bones, in one pass under exec (its list read where `arrays` has it).
+  template <class Exec, class Arrays = HostArrays>
+  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v, const Arrays& arrays = {}) const {
+    require_memory<Exec, Arrays>();
     // the attachments' local positions are taken by initial_state(); before it there would be none
     detail::require_lazy(attached_.size() == index(spec_.attached.size()),
                          [&] { return "skin '" + spec_.name + "': initial_state() before constrain()"; });
-    attached_.apply(exec, poses, x, v);
+    attached_.apply(exec, poses, x, v, arrays);
   }
   /// The same on the calling thread.
   void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const { constrain(Serial{}, poses, x, v); }
@@ -276,40 +302,37 @@ class ShapeMatchingSkin {
   /// The skin does not push on the skeleton (its attachments are kinematic).
   template <class Sink>
   void attachment_forces(Points<const S>, Points<const S>, Sink&&) const {}
+  template <class Exec, class Arrays>
+  void attachment_torques(const Exec&, const Arrays&, const kernels::SkeletonModel<S>&, const Pose<S>*, Points<const S>,
+                          Points<const S>, S*) const {}
 
   /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$,
   /// with each element's centroid taken at x and its rotation from the last evaluation: R is
   /// the minimiser, so a rotation one step old changes the energy only to second order.
-  template <class Exec>
-  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    static_assert(!runs_on_device_v<Exec>,
-                  "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
-                  "(Cuda); copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
-    const S* m = spec_.mass.data();
-    const S* inv = inv_mass_.data();
-    TissueEnergy<S> e = reduce(exec, point_count(), TissueEnergy<S>{}, [=](index i) {
-      TissueEnergy<S> t;
-      if (inv[i] > 0) {
-        t.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
-        t.gravity = -m[i] * g.dot(x.get(i));
-      }
-      return t;
-    });
-    const std::array<index, 8>* corners = spec_.elements.data();
-    const S *share = share_.data(), *k = spec_.stiffness.data();
-    const RotationStore q = rotations();
-    const RestOffsets r = rest_offsets();
-    e.elastic = reduce(exec, element_count(), S(0), [=](index el) {
-      const std::array<index, 8>& p = corners[el];
-      vec3 c = vec3::Zero();
-      for (int l = 0; l < nv; ++l) c += x.get(p[l]);
-      c /= S(nv);
-      const Eigen::Matrix<S, 3, 3> R = q.get(el).toRotationMatrix();
-      S sum = 0;
-      for (int l = 0; l < nv; ++l) sum += share[p[l]] * (c + R * r.get(el, l) - x.get(p[l])).squaredNorm();
-      return S(0.5) * k[el] * sum;
-    });
+  template <class Exec, class Arrays = HostArrays>
+  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g,
+                         const Arrays& arrays = {}) const {
+    require_memory<Exec, Arrays>();
+    TissueEnergy<S> e = reduce(exec, point_count(), TissueEnergy<S>{},
+                               PointEnergy{x, v, arrays(spec_.mass), arrays(inv_mass_), g(0), g(1), g(2)});
+    e.elastic = reduce(exec, element_count(), S(0),
+                       ElementEnergy{x, arrays(spec_.elements), arrays(share_), arrays(spec_.stiffness),
+                                     rotations(arrays), rest_offsets(arrays)});
     return e;
+  }
+
+  /// Calls f(vector, written) for every array that a kernel of this tissue reads, `written` where
+  /// its kernels also write it (the rotations and pulls of the last fit), for a copy of them in
+  /// other memory (DeviceArrays).
+  template <class F>
+  void visit_arrays(F&& f) const {
+    for (const std::vector<S>* a : {&spec_.stiffness, &spec_.damping, &spec_.mass, &rx_, &ry_, &rz_, &k_sum_, &d_sum_,
+                                    &share_, &inv_mass_, &grid_k_, &grid_d_})
+      f(*a, false);
+    f(spec_.elements, false), f(verts_, false), f(slot_, false);
+    for (std::vector<S>* a : {&qw_, &qx_, &qy_, &qz_, &cx_, &cy_, &cz_, &px_, &py_, &pz_, &grid_q_, &grid_goal_})
+      f(*a, true);
+    attached_.visit_arrays(f);
   }
 
   /// Nanoseconds of one thread per force evaluation: 35 ns a point with the general kernels, 20 with
@@ -357,25 +380,27 @@ class ShapeMatchingSkin {
   /// Rotation of element e from the last evaluation.
   Eigen::Quaternion<S> rotation(index e) const { return rotations().get(e); }
 
- private:
-  void require_kernels(bool grid) const {
-    detail::require(uses_grid() == grid, "skin '" + spec_.name + "': it runs the " +
-                                             (uses_grid() ? "grid" : "general") + " kernels, not the " +
-                                             (grid ? "grid" : "general") + " ones (SkinSpec::grid_kernels)");
-  }
-
-  /// Element el's rest offset of corner l: its own (general kernels) or the lattice's (grid kernels).
+  // the energy's reduction terms and what they read (public: a GPU kernel's argument types must be)
+  /// Element el's rest offset of corner l: its own (general kernels) or the lattice's (grid kernels, a copy held here).
   struct RestOffsets {
     const S *x, *y, *z;
     index corner_stride, element_stride;
-    vec3 get(index el, int l) const {
+    S grid[3][nv];
+    SINEW_HD vec3 get(index el, int l) const {
+      if (x == nullptr) return {grid[0][l], grid[1][l], grid[2][l]};
       const index s = l * corner_stride + el * element_stride;
       return {x[s], y[s], z[s]};
     }
   };
-  RestOffsets rest_offsets() const {
-    if (uses_grid()) return {grid_rx_, grid_ry_, grid_rz_, 1, 0};
-    return {rx_.data(), ry_.data(), rz_.data(), element_count(), 1};
+  template <class Arrays = HostArrays>
+  RestOffsets rest_offsets(const Arrays& arrays = {}) const {
+    RestOffsets r{nullptr, nullptr, nullptr, 1, 0, {}};
+    if (uses_grid()) {
+      for (int l = 0; l < nv; ++l) r.grid[0][l] = grid_rx_[l], r.grid[1][l] = grid_ry_[l], r.grid[2][l] = grid_rz_[l];
+      return r;
+    }
+    r.x = arrays(rx_), r.y = arrays(ry_), r.z = arrays(rz_), r.corner_stride = element_count(), r.element_stride = 1;
+    return r;
   }
 
   /// Where the element rotations of the kernels in use are: per element, or per padded cell (an
@@ -384,16 +409,65 @@ class ShapeMatchingSkin {
     const S *w, *x, *y, *z;
     const std::array<index, 8>* corners;  ///< the elements' corners (grid), or null
     index shift;
-    Eigen::Quaternion<S> get(index e) const {
+    SINEW_HD Eigen::Quaternion<S> get(index e) const {
       const index i = corners ? corners[e][0] + shift : e;
       return {w[i], x[i], y[i], z[i]};
     }
   };
-  RotationStore rotations() const {
-    if (!uses_grid()) return {qw_.data(), qx_.data(), qy_.data(), qz_.data(), nullptr, 0};
-    const S* q = grid_q_.data();
+  template <class Arrays = HostArrays>
+  RotationStore rotations(const Arrays& arrays = {}) const {
+    if (!uses_grid()) return {arrays(qw_), arrays(qx_), arrays(qy_), arrays(qz_), nullptr, 0};
+    const S* q = arrays(grid_q_);
     const index n = grid_cells_;
-    return {q, q + n, q + 2 * n, q + 3 * n, spec_.elements.data(), grid_nxy_ + grid_nx_ + 1};
+    return {q, q + n, q + 2 * n, q + 3 * n, arrays(spec_.elements), grid_nxy_ + grid_nx_ + 1};
+  }
+
+  /// Point i's kinetic and gravitational energy (free points only), a reduction's term.
+  struct PointEnergy {
+    Points<const S> x, v;
+    const S *m, *inv;
+    S gx, gy, gz;
+    SINEW_HD TissueEnergy<S> operator()(index i) const {
+      TissueEnergy<S> t;
+      if (inv[i] > 0) {
+        t.kinetic = S(0.5) * m[i] * v.get(i).squaredNorm();
+        t.gravity = -m[i] * (gx * x.x[i] + gy * x.y[i] + gz * x.z[i]);
+      }
+      return t;
+    }
+  };
+  /// Element el's shape-matching energy \f$ \tfrac12 k_e \sum_l |c + R r_l - x_l|^2 / |E_l| \f$, a reduction's term.
+  struct ElementEnergy {
+    Points<const S> x;
+    const std::array<index, 8>* corners;
+    const S *share, *k;
+    RotationStore q;
+    RestOffsets r;
+    SINEW_HD S operator()(index el) const {
+      const std::array<index, 8>& p = corners[el];
+      vec3 c = vec3::Zero();
+      for (int l = 0; l < nv; ++l) c += x.get(p[l]);
+      c /= S(nv);
+      const Eigen::Matrix<S, 3, 3> R = q.get(el).toRotationMatrix();
+      S sum = 0;
+      for (int l = 0; l < nv; ++l) sum += share[p[l]] * (c + R * r.get(el, l) - x.get(p[l])).squaredNorm();
+      return S(0.5) * k[el] * sum;
+    }
+  };
+
+ private:
+  /// A device policy's passes read device memory: the arrays must be a device mirror's.
+  template <class Exec, class Arrays>
+  static constexpr void require_memory() {
+    static_assert(!runs_on_device_v<Exec> || Arrays::device_memory,
+                  "sinew::ShapeMatchingSkin: its arrays are host memory, so its passes cannot take a device policy "
+                  "(Cuda) with HostArrays; pass a mirror of them in device memory (DeviceArrays, or a DeviceScene)");
+  }
+
+  void require_kernels(bool grid) const {
+    detail::require(uses_grid() == grid, "skin '" + spec_.name + "': it runs the " +
+                                             (uses_grid() ? "grid" : "general") + " kernels, not the " +
+                                             (grid ? "grid" : "general") + " ones (SkinSpec::grid_kernels)");
   }
 
   /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
@@ -471,12 +545,6 @@ class ShapeMatchingSkin {
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.nx = grid_nx_, k.nxy = grid_nxy_, k.cells = grid_cells_;
     for (int l = 0; l < nv; ++l) k.rx[l] = grid_rx_[l], k.ry[l] = grid_ry_[l], k.rz[l] = grid_rz_[l];
-  }
-
-  template <class Exec>
-  void grid_accelerations(const Exec& exec, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(x, v));
-    for_each(exec, point_count(), grid_goal_kernel(x, v, a, g));
   }
 
   /// A fit pass of n threads (ElementFit or GridFit) with the common iteration counts, 1 to 3, as

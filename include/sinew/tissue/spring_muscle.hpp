@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "sinew/core/arrays.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/math.hpp"
 #include "sinew/core/view.hpp"
@@ -170,8 +171,10 @@ class SpringMuscle {
     ends_.clear();
     for (index m = 0; m < muscle_count(); ++m) {
       const MuscleSpec<S>& spec = muscle(m);
-      if (spec.origin.bone >= 0 && sk.moves(spec.origin.bone)) torque_ends_.push_back({m, true});
-      if (spec.insertion.bone >= 0 && sk.moves(spec.insertion.bone)) torque_ends_.push_back({m, false});
+      const index f = first_point(m), l = f + spec.segments;
+      if (spec.origin.bone >= 0 && sk.moves(spec.origin.bone)) torque_ends_.push_back({f, f, spec.origin.bone, 1});
+      if (spec.insertion.bone >= 0 && sk.moves(spec.insertion.bone))
+        torque_ends_.push_back({l, l - 1, spec.insertion.bone, -1});
       // the attached ends, in point order
       if (spec.origin.bone >= 0) ends_.add(first_point(m), spec.origin.bone, spec.origin.local);
       if (spec.insertion.bone >= 0)
@@ -226,31 +229,48 @@ class SpringMuscle {
 
   /// Accelerations of every point: the spring-chain gather plus gravity.
   template <class Exec>
-  void accelerations(const Exec& exec, S, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    static_assert(!runs_on_device_v<Exec>,
-                  "sinew::SpringMuscle: its arrays are host memory, so its passes cannot take a device policy (Cuda); "
-                  "copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
-    // interior points in blocks (each spring computed once), then the two chain ends
-    const kernels::SpringChainAccelBlocked<S> blocked{kernel(x, v, a, g)};
-    for_each(exec, blocked.blocks(), blocked);
-    blocked.chain.boundary(0);
-    blocked.chain.boundary(n_ - 1);
+  void accelerations(const Exec& exec, S t, Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
+    accelerations(exec, HostArrays{}, t, x, v, a, g);
+  }
+  /// The same, the kernels reading this tissue's arrays where `arrays` has them (HostArrays, or a
+  /// device mirror under a device policy).
+  template <class Exec, class Arrays>
+  void accelerations(const Exec& exec, const Arrays& arrays, S, Points<const S> x, Points<const S> v, Points<S> a,
+                     const vec3& g) const {
+    require_memory<Exec, Arrays>();
+    const kernels::SpringChainAccel<S> chain = kernel(arrays, x, v, a, g);
+    if constexpr (runs_on_device_v<Exec>) {
+      // one thread a point
+      for_each(exec, n_ > 2 ? n_ - 2 : 0, chain);
+    } else {
+      // interior points in blocks (each spring computed once)
+      const kernels::SpringChainAccelBlocked<S> blocked{chain};
+      for_each(exec, blocked.blocks(), blocked);
+    }
+    // then the two chain ends
+    for_each(exec, 2, kernels::SpringChainEnds<S>{chain});
   }
 
   /// The accelerations kernel over the given views (for benchmarks and custom loops).
   kernels::SpringChainAccel<S> kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
-    return {x.x, x.y, x.z, v.x,  v.y,  v.z,  k_.data(), rest_eff_.data(), damping_.data(), inv_mass_.data(),
+    return kernel(HostArrays{}, x, v, a, g);
+  }
+  template <class Arrays>
+  kernels::SpringChainAccel<S> kernel(const Arrays& arrays, Points<const S> x, Points<const S> v, Points<S> a,
+                                      const vec3& g) const {
+    return {x.x, x.y, x.z, v.x,  v.y,  v.z,  arrays(k_), arrays(rest_eff_), arrays(damping_), arrays(inv_mass_),
             a.x, a.y, a.z, g(0), g(1), g(2), n_};
   }
 
   /// Moves each attached end with its bone: position and velocity from the bone's pose, in one
   /// pass under exec (the ends in point order, so each thread writes about the points its other
   /// passes write).
-  template <class Exec>
-  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v) const {
+  template <class Exec, class Arrays = HostArrays>
+  void constrain(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v, const Arrays& arrays = {}) const {
     // the ends are listed by bind(); before it there would be nothing to move
     detail::require_lazy(bound_, [] { return std::string("SpringMuscle: bind() to a skeleton before constrain()"); });
-    ends_.apply(exec, poses, x, v);
+    require_memory<Exec, Arrays>();
+    ends_.apply(exec, poses, x, v, arrays);
   }
   /// The same on the calling thread.
   void constrain(const Pose<S>* poses, Points<S> x, Points<S> v) const { constrain(Serial{}, poses, x, v); }
@@ -259,41 +279,42 @@ class SpringMuscle {
   /// for the ends on bones that can move (found by bind()).
   template <class Sink>
   void attachment_forces(Points<const S> x, Points<const S> v, Sink&& sink) const {
-    for (const auto& [m, origin] : torque_ends_) {
-      const MuscleSpec<S>& spec = muscle(m);
-      const index f = first_point(m), l = f + spec.segments;
-      if (origin)
-        sink(spec.origin.bone, x.get(f), vec3(spring_force(x, v, f)));
-      else
-        sink(spec.insertion.bone, x.get(l), vec3(-spring_force(x, v, l - 1)));
+    for (const kernels::ChainEnd& e : torque_ends_) {
+      S f[3];
+      kernels::chain_end_force(e, x.x, x.y, x.z, v.x, v.y, v.z, k_.data(), rest_eff_.data(), damping_.data(), f);
+      sink(e.bone, x.get(e.point), vec3(f[0], f[1], f[2]));
     }
+  }
+  /// The same forces' joint torques added to tau (per dof), in one pass of one index under exec
+  /// (for a scene whose skeleton runs in kernels: DeviceScene).
+  template <class Exec, class Arrays>
+  void attachment_torques(const Exec& exec, const Arrays& arrays, const kernels::SkeletonModel<S>& skeleton,
+                          const Pose<S>* poses, Points<const S> x, Points<const S> v, S* tau) const {
+    require_memory<Exec, Arrays>();
+    if (torque_ends_.empty()) return;
+    for_each(exec, 1,
+             kernels::ChainEndTorques<S>{arrays(torque_ends_), index(torque_ends_.size()), x.x, x.y, x.z, v.x, v.y, v.z,
+                                         arrays(k_), arrays(rest_eff_), arrays(damping_), skeleton, poses, tau});
   }
 
   /// Kinetic, elastic (passive springs) and gravitational energy, and the active power.
-  template <class Exec>
-  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g) const {
-    static_assert(!runs_on_device_v<Exec>,
-                  "sinew::SpringMuscle: its arrays are host memory, so its passes cannot take a device policy (Cuda); "
-                  "copy its kernels' arrays into DeviceBuffers (docs/concepts/execution.md)");
-    const S* mass = mass_.data();
-    const S* k = k_.data();
-    const S* rest = rest_.data();
-    const S* act = active_.data();
-    const S* damping = damping_.data();
-    const index n = n_;
-    return reduce(exec, n, TissueEnergy<S>{}, [=](index i) {
-      TissueEnergy<S> e;
-      const vec3 xi = x.get(i), vi = v.get(i);
-      e.kinetic = S(0.5) * mass[i] * vi.squaredNorm();
-      e.gravity = -mass[i] * g.dot(xi);
-      if (i + 1 < n && (k[i] > 0 || damping[i] > 0)) {
-        const vec3 d = x.get(i + 1) - xi, dv = v.get(i + 1) - vi;
-        const kernels::SpringTerms<S> s = kernels::spring_terms(d(0), d(1), d(2), dv(0), dv(1), dv(2));
-        e.elastic = S(0.5) * k[i] * (s.length - rest[i]) * (s.length - rest[i]);
-        e.active_power = -act[i] * s.rate;
-      }
-      return e;
-    });
+  template <class Exec, class Arrays = HostArrays>
+  TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g,
+                         const Arrays& arrays = {}) const {
+    require_memory<Exec, Arrays>();
+    return reduce(
+        exec, n_, TissueEnergy<S>{},
+        kernels::SpringChainEnergy<S, TissueEnergy<S>>{x, v, arrays(mass_), arrays(k_), arrays(rest_), arrays(active_),
+                                                       arrays(damping_), g(0), g(1), g(2), n_});
+  }
+
+  /// Calls f(vector, written) for every array that a kernel of this tissue reads (none is
+  /// written by its kernels), for a copy of them in other memory (DeviceArrays).
+  template <class F>
+  void visit_arrays(F&& f) const {
+    for (const std::vector<S>* a : {&k_, &rest_, &rest_eff_, &damping_, &active_, &inv_mass_, &mass_}) f(*a, false);
+    f(torque_ends_, false);
+    ends_.visit_arrays(f);
   }
 
   /// Nanoseconds of one thread per force evaluation: 1.5 ns a point, the spring pass measured in cache here
@@ -359,6 +380,14 @@ class SpringMuscle {
   }
 
  private:
+  /// A device policy's passes read device memory: the arrays must be a device mirror's.
+  template <class Exec, class Arrays>
+  static constexpr void require_memory() {
+    static_assert(!runs_on_device_v<Exec> || Arrays::device_memory,
+                  "sinew::SpringMuscle: its arrays are host memory, so its passes cannot take a device policy (Cuda) "
+                  "with HostArrays; pass a mirror of them in device memory (DeviceArrays, or a DeviceScene)");
+  }
+
   vec3 end_position(const Attachment<S>& at, const Pose<S>* poses, const vec3& fallback) const {
     return at.bone >= 0 ? poses[at.bone].point(at.local) : fallback;
   }
@@ -368,12 +397,6 @@ class SpringMuscle {
     const auto s = kernels::spring_terms(d(0), d(1), d(2), dv(0), dv(1), dv(2));
     const auto u = static_cast<std::size_t>(j);
     return kernels::spring_tension(s, k_[u], rest_eff_[u], damping_[u]);
-  }
-
-  /// Force of spring j on its first point.
-  vec3 spring_force(Points<const S> x, Points<const S> v, index j) const {
-    const vec3 d = x.get(j + 1) - x.get(j);
-    return tension_of(x, v, j) * d * detail::safe_inverse(d.norm());
   }
 
   /// Folds the contraction force a F_max into each spring of muscle m: L_eff = L - a F_max / k.
@@ -397,8 +420,8 @@ class SpringMuscle {
   // per point: inverse mass (0 when attached) and mass (0 when attached)
   std::vector<S> inv_mass_, mass_;
   std::vector<S> activation_;
-  // attached ends on moving bones: (muscle, whether it is the origin)
-  std::vector<std::pair<index, bool>> torque_ends_;
+  // attached ends on moving bones, in muscle order (origin, then insertion)
+  std::vector<kernels::ChainEnd> torque_ends_;
   std::vector<SurfaceSpec<S>> surface_specs_;
   std::vector<S> rest_radius_;  ///< per muscle, from the built surface
 
