@@ -28,9 +28,26 @@ foreach(src IN LISTS SINEW_TEST_SOURCES)
 endforeach()
 
 # tests/cuda's checks on host memory, wherever the tests run (test_cuda below runs them on a GPU)
-add_executable(test_emulated cuda/test_emulated.cpp cuda/knee_state.cpp)
+add_library(sinew_knee_state OBJECT cuda/knee_state.cpp)
+target_link_libraries(sinew_knee_state PRIVATE sinew::sinew sinew_warnings Catch2::Catch2)
+add_executable(test_emulated cuda/test_emulated.cpp $<TARGET_OBJECTS:sinew_knee_state>)
 target_link_libraries(test_emulated PRIVATE sinew::sinew sinew_warnings Catch2::Catch2WithMain)
 catch_discover_tests(test_emulated TEST_PREFIX "test_emulated: ")
+# the same with the device side's products and sums fused (FMA contraction, as nvcc's code has),
+# the CPU side's not: the GPU tolerances of tests/cuda tried against another arithmetic where no
+# GPU is (x86-64; skipped, exit 77, on a CPU without FMA)
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mfma -ffp-contract=fast" SINEW_FMA_FLAGS)
+if(SINEW_FMA_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_executable(test_emulated_fused cuda/test_emulated.cpp $<TARGET_OBJECTS:sinew_knee_state>)
+  target_compile_definitions(test_emulated_fused PRIVATE SINEW_TEST_FUSED)
+  target_compile_options(test_emulated_fused PRIVATE -mfma -ffp-contract=fast)
+  target_link_libraries(test_emulated_fused PRIVATE sinew::sinew sinew_warnings Catch2::Catch2)
+  add_test(NAME "test_emulated_fused: the device checks with fused arithmetic on the device side"
+    COMMAND test_emulated_fused)
+  set_tests_properties("test_emulated_fused: the device checks with fused arithmetic on the device side"
+    PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 
 # a wrong policy must be rejected at compile time with the scene's message
 set(fail_src ${CMAKE_CURRENT_SOURCE_DIR}/fail/wrong_policy.cpp)

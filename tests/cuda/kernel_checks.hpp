@@ -44,7 +44,7 @@ void require_close(const std::string& what, const std::vector<S>& cpu, const std
     if (r > worst) worst = r, at = i;
   }
   INFO(what << ": worst entry " << at << ": cpu " << cpu[at] << ", device " << dev[at] << ", scale " << scale[at]
-            << ", tolerance " << tol);
+            << ", tolerance " << tol << ": " << worst << " of the bound");
   CHECK(not_finite == 0);
   CHECK(worst <= 1.0);
 }

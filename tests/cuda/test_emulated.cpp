@@ -1,6 +1,13 @@
 // tests/cuda's checks with host memory in place of the GPU's and every loop run backwards: the
 // harness (copies, pointers, launches, tolerances) is checked where no GPU is, and the kernels'
-// results shown independent of the order of their indices.
+// results shown independent of the order of their indices. Built with SINEW_TEST_FUSED (and
+// -mfma -ffp-contract=fast) the device side's arithmetic is fused as a GPU's is, while the CPU
+// side's knee runs (knee_state.cpp) are not: the scene check then holds to its GPU tolerance.
+#if defined(SINEW_TEST_FUSED)
+#define CATCH_CONFIG_RUNNER
+#endif
+#include <cstdio>
+
 #include <sinew/exec/reduce.hpp>
 #include <sinew/exec/serial.hpp>
 
@@ -21,7 +28,11 @@ T reduce(const Backwards&, sinew::index n, T zero, const F& f) {
 
 /// Host memory in the device's place.
 struct TestDevice : sinew::HostDevice<emulated::Backwards> {
+#if defined(SINEW_TEST_FUSED)
+  static constexpr bool same_arithmetic = false;  ///< fused multiply-adds where the CPU side rounds twice
+#else
   static constexpr bool same_arithmetic = true;  ///< the CPU's kernels, sums in the CPU's order
+#endif
 };
 inline const TestDevice& test_device() {
   static const TestDevice d{};
@@ -29,3 +40,13 @@ inline const TestDevice& test_device() {
 }
 
 #include "cases.hpp"
+
+#if defined(SINEW_TEST_FUSED)
+int main(int argc, char** argv) {
+  if (!__builtin_cpu_supports("fma")) {
+    std::printf("SKIPPED: this CPU has no fused multiply-add, which this build's device side uses\n");
+    return 77;
+  }
+  return Catch::Session().run(argc, argv);
+}
+#endif

@@ -57,7 +57,7 @@ class DeviceArrays {
   /// Uploads every array that `tissue.visit_arrays` lists.
   template <class Tissue>
   explicit DeviceArrays(const Tissue& tissue) {
-    tissue.visit_arrays([&](auto& host, bool written) { add(host, written); });
+    tissue.visit_arrays([&](auto& host, bool) { add(host); });
   }
 
   /// The device copy of the tissue's vector `host`; throws InvalidInput if the tissue did not list it.
@@ -97,7 +97,7 @@ class DeviceArrays {
   };
 
   template <class V>
-  void add(const V& host, bool) {
+  void add(const V& host) {
     using T = typename V::value_type;
     using Buffer = typename Device::template buffer<T>;
     auto buffer = std::make_shared<Buffer>(Device::upload(host));
@@ -189,7 +189,6 @@ class DeviceScene {
   using S = scalar;
   using host_scene = BasicScene<S, Integrator, NoCollision, Serial, Tissues...>;
   using vec3 = Eigen::Matrix<S, 3, 1>;
-  using Exec = std::decay_t<decltype(std::declval<Device&>().policy)>;
 
   static_assert((detail::has_visit_arrays<Tissues>::value && ...),
                 "sinew::DeviceScene: a tissue does not list its arrays (visit_arrays), so they cannot be copied to "
@@ -293,11 +292,7 @@ class DeviceScene {
     SceneEnergy<S> e;
     e.kinetic = sk[0], e.gravity = sk[1], e.limits = sk[2];
     visit([&](const auto& t, std::size_t i) {
-      const TissueEnergy<S> te = t.energy(device_.policy, points(q, i), points(v, i), g, arrays_[i]);
-      e.kinetic += te.kinetic;
-      e.elastic += te.elastic;
-      e.gravity += te.gravity;
-      e.active_power += te.active_power;
+      e.add(t.energy(device_.policy, points(q, i), points(v, i), g, arrays_[i]));
     });
     e.active_work = bound_.active_work;
     return e;

@@ -45,6 +45,13 @@ struct SceneEnergy {
   S active_work = 0;
   S active_power = 0;  ///< the actuators' power at this state [W]
   S total() const { return kinetic + elastic + gravity + limits; }
+  /// Adds a tissue's terms.
+  void add(const TissueEnergy<S>& t) {
+    kinetic += t.kinetic;
+    elastic += t.elastic;
+    gravity += t.gravity;
+    active_power += t.active_power;
+  }
 };
 
 namespace detail {
@@ -361,11 +368,7 @@ class BasicScene {
     e.gravity = sk.gravity;
     e.limits = sk.limits;
     for_each_tissue([&](const auto& t, std::size_t i) {
-      const TissueEnergy<S> te = t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity);
-      e.kinetic += te.kinetic;
-      e.elastic += te.elastic;
-      e.gravity += te.gravity;
-      e.active_power += te.active_power;
+      e.add(t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity));
     });
     e.active_work = bound_.active_work;
     return e;
