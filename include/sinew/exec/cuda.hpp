@@ -198,6 +198,18 @@ inline void for_each(const Cuda& p, index n, const Kernel& kernel) {
   detail::cuda_check(cudaGetLastError(), "for_each launch");
 }
 
+namespace detail {
+/// Device memory for reductions' block sums, kept by each host thread and grown as needed, so
+/// that a reduce allocates nothing after the first (cudaMalloc and cudaFree each wait for the
+/// whole device).
+inline DeviceBuffer<unsigned char>& reduce_scratch(std::size_t bytes) {
+  static thread_local DeviceBuffer<unsigned char> scratch;
+  if (static_cast<std::size_t>(scratch.size()) < bytes)
+    scratch = DeviceBuffer<unsigned char>(static_cast<index>(bytes));
+  return scratch;
+}
+}  // namespace detail
+
 /// Sums `term(i)` over [0, n) in Serial's blocks and order: one thread sums each block of 4096
 /// terms in order, and the host adds the block sums in order. Waits for the result.
 template <class T, class Term>
@@ -205,13 +217,16 @@ inline T reduce(const Cuda& p, index n, T zero, const Term& term) {
   static_assert(std::is_trivially_copyable_v<T>, "sinew::Cuda: a reduction's value must be trivially copyable");
   const index blocks = detail::block_count(n);
   if (blocks <= 0) return zero;
-  DeviceBuffer<T> partial(blocks);
-  detail::cuda_block_sums<T><<<detail::cuda_grid(blocks, p.block), static_cast<unsigned>(p.block), 0, p.stream>>>(
-      term, n, zero, partial.data());
+  const std::size_t bytes = static_cast<std::size_t>(blocks) * sizeof(T);
+  T* partial = reinterpret_cast<T*>(detail::reduce_scratch(bytes).data());  // cudaMalloc's alignment (256 bytes)
+  detail::cuda_block_sums<T>
+      <<<detail::cuda_grid(blocks, p.block), static_cast<unsigned>(p.block), 0, p.stream>>>(term, n, zero, partial);
   detail::cuda_check(cudaGetLastError(), "reduce launch");
   synchronize(p);
+  std::vector<T> sums(static_cast<std::size_t>(blocks));
+  detail::cuda_check(cudaMemcpy(sums.data(), partial, bytes, cudaMemcpyDeviceToHost), "reduce (cudaMemcpy)");
   T total = zero;
-  for (const T& s : partial.download()) total = total + s;
+  for (const T& s : sums) total = total + s;
   return total;
 }
 
