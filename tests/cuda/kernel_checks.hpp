@@ -583,7 +583,7 @@ void check_device_scene(const Device& dev) {
   sinew::DeviceScene<Device, Integrator, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
       k.skeleton, k.options, k.muscles, k.fat, Integrator{}, dev);
   const std::vector<S> start = [&] {
-    auto s = const_cast<typename decltype(scene)::host_scene&>(scene.host()).state();
+    const sinew::ConstStateView<S> s = scene.host().state();
     std::vector<S> out(s.q, s.q + s.n);
     out.insert(out.end(), s.v, s.v + s.n);
     return out;
@@ -595,8 +595,8 @@ void check_device_scene(const Device& dev) {
     });
     scene.step();
   }
-  auto& host = const_cast<typename decltype(scene)::host_scene&>(scene.download());
-  const sinew::StateView<S> s = host.state();
+  const auto& host = scene.download();
+  const sinew::ConstStateView<S> s = host.state();
   std::vector<S> got(s.q, s.q + s.n);
   got.insert(got.end(), s.v, s.v + s.n);
   REQUIRE(got.size() == cpu.size());

@@ -1,5 +1,5 @@
-// Scene: the knee flexes from the biceps femoris, the step is deterministic across threads,
-// instability is caught and named, and bad options are rejected.
+// Scene: the knee flexes from the biceps femoris, the step is deterministic across threads (a
+// DeviceScene's on host memory too), instability is caught and named, and bad options are rejected.
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -62,6 +62,27 @@ TEST_CASE("Scene: results are bitwise the same on Serial and on 1 and 2 OpenMP t
   const auto two = run(knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{0, 2, 0}));
   REQUIRE(serial.size() == one.size());
   CHECK(std::memcmp(serial.data(), one.data(), serial.size() * sizeof(S)) == 0);
+  CHECK(std::memcmp(serial.data(), two.data(), serial.size() * sizeof(S)) == 0);
+}
+
+TEST_CASE("DeviceScene: on host memory, the knee's steps are bitwise the same on Serial and on 2 OpenMP threads",
+          "[scene][exec]") {
+  // the knee's whole model without a collision rule, every pass of 2 threads in parallel: each
+  // pass writes its own elements, the sums run in Serial's blocks and order
+  const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
+  sinew::SceneOptions<S> o;
+  o.dt = 6e-4;
+  auto run = [&](auto device) {
+    sinew::DeviceScene<decltype(device), sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+        scene(model.skeleton, o, model.muscles, model.fat, {}, device);
+    scene.template update_tissue<0>([](auto& m) { m.set_activation(0, 0.6), m.set_activation(1, 0.6); });
+    for (int i = 0; i < 200; ++i) scene.step();
+    const sinew::ConstStateView<S> st = scene.download().state();
+    return std::vector<S>(st.q, st.q + st.n);
+  };
+  const auto serial = run(sinew::HostDevice<sinew::Serial>{});
+  const auto two = run(sinew::HostDevice<sinew::OpenMP>{sinew::OpenMP{0, 2, 0}});
+  REQUIRE(serial.size() == two.size());
   CHECK(std::memcmp(serial.data(), two.data(), serial.size() * sizeof(S)) == 0);
 }
 

@@ -206,6 +206,8 @@ class BasicScene {
   // --- the System concept (what an integrator drives) ---
 
   StateView<S> state() { return {q_.data(), v_.data(), n_}; }
+  /// The same, read-only.
+  ConstStateView<S> state() const { return {q_.data(), v_.data(), n_}; }
   index dof_count() const { return n_; }
 
   /// Sets every attached point from the bones' poses at state s.
