@@ -160,7 +160,7 @@ struct SkeletonModel {
           bone.inertia[6], bone.inertia[7], bone.inertia[8];
       const mat3 Iw = c.R * I * c.R.transpose();
       // Jacobian columns of this bone's com and angular velocity
-      for (index i = 0; i < 6 * n; ++i) Jv[i] = S(0);
+      for (index i = 0; i < 6 * n; ++i) Jv[i] = S(0);  // Jv and Jw, which follow it
       for (index k = b; k > 0; k = joints[k - 1].parent) {
         const JointData<S>& a = joints[k - 1];
         if (a.dof < 0) continue;

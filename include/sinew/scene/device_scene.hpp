@@ -209,12 +209,7 @@ class DeviceScene {
     scratch_ = Device::upload(std::vector<S>(static_cast<std::size_t>(Integrator::scratch_arrays * n), S(0)));
     for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(Device::ptr(scratch_) + k * n);
     // the flat layout, as the host scene's: each tissue's x, y, z blocks, then the joints
-    index off = 0;
-    visit([&](const auto& t, std::size_t i) {
-      offset_[i] = off;
-      off += 3 * t.point_count();
-    });
-    joint_offset_ = off;
+    visit([&](const auto& t, std::size_t i) { offset_[i + 1] = offset_[i] + 3 * t.point_count(); });
     // the skeleton's arrays, its poses, torques and scratch
     const Skeleton<S>& sk = host_.skeleton();
     joints_ = Device::upload(sk.joint_data());
@@ -237,7 +232,7 @@ class DeviceScene {
   /// Sets every attached point from the bones' poses at state s.
   void constrain(StateView<S> s) {
     for_each(device_.policy, 1,
-             detail::SkeletonForward<S>{model(), s.q + joint_offset_, s.v + joint_offset_, poses(), nullptr});
+             detail::SkeletonForward<S>{model(), s.q + joint_offset(), s.v + joint_offset(), poses(), nullptr});
     visit([&](const auto& t, std::size_t i) {
       t.constrain(device_.policy, poses(), points(s.q, i), points(s.v, i), arrays_[i]);
     });
@@ -246,8 +241,8 @@ class DeviceScene {
   /// Accelerations of every degree of freedom at state s and time t: the bones' poses, the
   /// tissues' forces and the torques of their attachments, then the skeleton's dynamics.
   void accelerations(S t, ConstStateView<S> s, S* a) {
-    const S* th = s.q + joint_offset_;
-    const S* dth = s.v + joint_offset_;
+    const S* th = s.q + joint_offset();
+    const S* dth = s.v + joint_offset();
     const vec3& g = host_.options().gravity;
     for_each(device_.policy, 1, detail::SkeletonForward<S>{model(), th, dth, poses(), Device::ptr(tau_)});
     visit([&](const auto& tissue, std::size_t i) {
@@ -257,7 +252,7 @@ class DeviceScene {
     });
     for_each(device_.policy, 1,
              detail::SkeletonAccelerations<S>{model(), poses(), th, dth, Device::ptr(tau_), g(0), g(1), g(2),
-                                              a + joint_offset_, Device::ptr(work_)});
+                                              a + joint_offset(), Device::ptr(work_)});
   }
 
   // --- stepping ---
@@ -286,7 +281,7 @@ class DeviceScene {
     const S* v = Device::ptr(v_);
     const vec3& g = host_.options().gravity;
     for_each(device_.policy, 1,
-             detail::SkeletonEnergyTerms<S>{model(), q + joint_offset_, v + joint_offset_, poses(), g(0), g(1), g(2),
+             detail::SkeletonEnergyTerms<S>{model(), q + joint_offset(), v + joint_offset(), poses(), g(0), g(1), g(2),
                                             Device::ptr(skeleton_energy_)});
     const std::vector<S> sk = Device::download(skeleton_energy_);
     SceneEnergy<S> e;
@@ -336,13 +331,11 @@ class DeviceScene {
   }
   Pose<S>* poses() { return reinterpret_cast<Pose<S>*>(Device::ptr(poses_)); }
 
+  /// Where the joint angles start in the flat state.
+  index joint_offset() const { return offset_.back(); }
   template <class T>
-  Points<T> points(T* base, std::size_t i) {
-    index count = 0;
-    visit([&](const auto& t, std::size_t k) {
-      if (k == i) count = t.point_count();
-    });
-    return points_in_blocks(base + offset_[i], count);
+  Points<T> points(T* base, std::size_t i) const {
+    return points_in_blocks(base + offset_[i], (offset_[i + 1] - offset_[i]) / 3);
   }
 
   /// The energy check of Scene (docs/model.md, "Instability") on the device's energy; a failure
@@ -374,8 +367,8 @@ class DeviceScene {
   buffer<index> dof_joint_;
   std::vector<S*> scratch_ptr_;
   std::vector<DeviceArrays<Device>> arrays_;
-  std::array<index, sizeof...(Tissues) + 1> offset_{};
-  index joint_offset_ = 0;
+  std::array<index, sizeof...(Tissues) + 1>
+      offset_{};  ///< tissue i's values start at offset_[i]; the joints at the last
   S time_ = 0;
   index steps_ = 0;
   detail::EnergyBound<S> bound_;
