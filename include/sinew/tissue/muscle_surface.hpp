@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "sinew/core/arrays.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/kernels/surface.hpp"
@@ -94,7 +95,11 @@ class MuscleSurface {
       const index f = chain(m).first, n = chain(m).segments;
       std::vector<S> seg(static_cast<std::size_t>(n));
       for (index j = 0; j < n; ++j) seg[static_cast<std::size_t>(j)] = (axis.get(f + j + 1) - axis.get(f + j)).norm();
-      ring_rest_.push_back(ring_lengths(seg));
+      chains_flat_.push_back(
+          {f, n, chain(m).origin_bone, ring_vertices(m), first_vertex(m), static_cast<index>(ring_rest_.size())});
+      for (index i = 0; i <= n; ++i)
+        ring_rest_.push_back((i > 0 ? S(0.5) * seg[std::size_t(i - 1)] : S(0)) +
+                             (i < n ? S(0.5) * seg[std::size_t(i)] : S(0)));
       const vec3 t0 = (axis.get(f + 1) - axis.get(f)).normalized();
       vec3 n0 = specs_[static_cast<std::size_t>(m)].reference;
       n0 -= t0 * t0.dot(n0);
@@ -102,18 +107,27 @@ class MuscleSurface {
                       "muscle '" + chain(m).name + "' surface: reference direction is parallel to the axis");
       n0.normalize();
       const index bone = chain(m).origin_bone;
-      n0_local_.push_back(bone >= 0 ? vec3(poses[bone].R.transpose() * n0) : n0);
-      n0_free_.push_back(n0);
-      t0_free_.push_back(t0);
+      const vec3 local = bone >= 0 ? vec3(poses[bone].R.transpose() * n0) : n0;
+      n0_local_.insert(n0_local_.end(), {local(0), local(1), local(2)});
+      n0_free_.insert(n0_free_.end(), {n0(0), n0(1), n0(2)});
+      t0_free_.insert(t0_free_.end(), {t0(0), t0(1), t0(2)});
       SurfaceSpec<S>& sp = specs_[static_cast<std::size_t>(m)];
       if (!sp.rest_rings.empty())
-        walk_frames(axis, f, n, n0, [&](index i, const vec3& nrm, const vec3& b) {
+        kernels::walk_frames(axis, f, n, n0, [&](index i, const vec3& nrm, const vec3& b) {
           const auto ui = static_cast<std::size_t>(i);
           for (std::size_t k = 0; k < sp.rest_rings[ui].size(); ++k) {
             const vec3 d = sp.rest_rings[ui][k] - axis.get(f + i);
             sp.sections[ui][k] = vec2(d.dot(nrm), d.dot(b));
           }
         });
+      // the sections in vertex order, for the kernel
+      sections_.resize(static_cast<std::size_t>(2 * first_vertex(m + 1)), S(0));
+      for (index i = 0; i <= n; ++i)
+        for (index k = 0; k < sp.ring_vertices; ++k) {
+          const auto at = static_cast<std::size_t>(2 * (first_vertex(m) + i * sp.ring_vertices + k));
+          const vec2& p = sp.sections[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+          sections_[at] = p(0), sections_[at + 1] = p(1);
+        }
     }
     update(axis, poses);
     for (index m = 0; m < muscle_count(); ++m) rest_volume_.push_back(volume(m));
@@ -124,38 +138,34 @@ class MuscleSurface {
     for (index m = 0; m < muscle_count(); ++m) update(axis, poses, m);
   }
 
-  /// Places the vertices of muscle m only.
+  /// Places the vertices of muscle m only (kernels::SurfaceModel::update).
   void update(Points<const S> axis, const Pose<S>* poses, index m) {
-    const Points<S> out{x_.data(), y_.data(), z_.data(), index(x_.size())};
-    {
-      const auto um = static_cast<std::size_t>(m);
-      const SurfaceSpec<S>& sp = specs_[um];
-      const index f = chain(m).first, n = chain(m).segments, K = sp.ring_vertices;
-      const index v0 = first_vertex_[um];
-      // segment lengths and the length each ring covers
-      std::vector<S> seg(static_cast<std::size_t>(n));
-      for (index j = 0; j < n; ++j) seg[static_cast<std::size_t>(j)] = (axis.get(f + j + 1) - axis.get(f + j)).norm();
-      const std::vector<S> ring = ring_lengths(seg);
-      // the frame of ring 0: its origin bone's rotation, or transported in time for a free end
-      vec3 t = tangent(axis, f, n, 0);
-      const index bone = chain(m).origin_bone;
-      vec3 nrm = bone >= 0 ? vec3(poses[bone].R * n0_local_[um]) : kernels::transport(n0_free_[um], t0_free_[um], t);
-      nrm -= t * t.dot(nrm);
-      nrm.normalize();
-      if (bone < 0) n0_free_[um] = nrm, t0_free_[um] = t;
-      walk_frames(axis, f, n, nrm, [&](index i, const vec3& ni, const vec3& b) {
-        // scale the section, place its vertices
-        const auto ui = static_cast<std::size_t>(i);
-        const S s = kernels::volume_scale(ring_rest_[um][ui], ring[ui]);
-        const vec3 c = axis.get(f + i);
-        for (index k = 0; k < K; ++k) {
-          const vec2& p = sp.sections[ui][static_cast<std::size_t>(k)];
-          out.set(v0 + i * K + k, vec3(c + s * (p(0) * ni + p(1) * b)));
-        }
-      });
-      out.set(v0 + (n + 1) * K, axis.get(f));
-      out.set(v0 + (n + 1) * K + 1, axis.get(f + n));
-    }
+    model(*this, HostArrays{}).update(m, axis, poses);
+  }
+
+  /// The surfaces as plain arrays in the memory of `arrays` (a device mirror, DeviceArrays): the
+  /// model a device's kernels place the vertices with, exactly as update does.
+  template <class Arrays>
+  kernels::SurfaceModel<S> model(const Arrays& arrays) const {
+    static_assert(Arrays::device_memory, "MuscleSurface::model: host arrays are updated through update()");
+    return model(*this, arrays);
+  }
+
+  /// Calls f(vector, written) for every array the surface kernels and the collision rules read,
+  /// `written` where the surface update writes it (the vertices, a free end's last frame).
+  template <class F>
+  void visit_arrays(F&& f) const {
+    f(chains_flat_, false), f(sections_, false), f(ring_rest_, false), f(n0_local_, false), f(triangles_, false);
+    for (const std::vector<S>* a : {&n0_free_, &t0_free_, &x_, &y_, &z_}) f(*a, true);
+  }
+  /// The vertices and triangles in the memory of `arrays` (the tissue's own, or a device mirror's).
+  template <class Arrays>
+  Points<const S> vertices(const Arrays& arrays) const {
+    return {arrays(x_), arrays(y_), arrays(z_), vertex_count()};
+  }
+  template <class Arrays>
+  const std::array<index, 3>* triangle_data(const Arrays& arrays) const {
+    return arrays(triangles_);
   }
 
   index muscle_count() const { return static_cast<index>(chains_.size()); }
@@ -189,38 +199,10 @@ class MuscleSurface {
   S rest_volume(index m) const { return rest_volume_[static_cast<std::size_t>(m)]; }
 
  private:
-  /// Axis tangent at ring i: one-sided at the ends, central inside.
-  static vec3 tangent(Points<const S> axis, index f, index n, index i) {
-    const index a = i > 0 ? i - 1 : 0, b = i < n ? i + 1 : n;
-    return (axis.get(f + b) - axis.get(f + a)).normalized();
-  }
-
-  /// Visits the frame (n, b) of each ring i = 0..n of the chain at axis point f: n starts as
-  /// `nrm` made normal to the first tangent and is carried along the axis by parallel transport.
-  template <class Visit>
-  static void walk_frames(Points<const S> axis, index f, index n, vec3 nrm, Visit&& visit) {
-    vec3 t = tangent(axis, f, n, 0);
-    nrm -= t * t.dot(nrm);
-    nrm.normalize();
-    for (index i = 0; i <= n; ++i) {
-      if (i > 0) {
-        const vec3 ti = tangent(axis, f, n, i);
-        nrm = kernels::transport(nrm, t, ti);
-        t = ti;
-      }
-      visit(i, nrm, vec3(t.cross(nrm)));
-    }
-  }
-
-  /// Length each ring covers: half of each neighbouring segment.
-  static std::vector<S> ring_lengths(const std::vector<S>& seg) {
-    const std::size_t n = seg.size();
-    std::vector<S> r(n + 1, S(0));
-    for (std::size_t j = 0; j < n; ++j) {
-      r[j] += S(0.5) * seg[j];
-      r[j + 1] += S(0.5) * seg[j];
-    }
-    return r;
+  template <class Self, class Arrays>
+  static kernels::SurfaceModel<S> model(Self& self, const Arrays& a) {
+    return {a(self.chains_flat_), a(self.sections_), a(self.ring_rest_), a(self.n0_local_), a(self.n0_free_),
+            a(self.t0_free_),     a(self.x_),        a(self.y_),         a(self.z_),        self.muscle_count()};
   }
 
   void build_triangles() {
@@ -249,8 +231,9 @@ class MuscleSurface {
   std::vector<index> first_vertex_, first_triangle_;
   std::vector<S> x_, y_, z_;
   std::vector<std::array<index, 3>> triangles_;
-  std::vector<std::vector<S>> ring_rest_;
-  std::vector<vec3> n0_local_, n0_free_, t0_free_;
+  // the kernel's arrays (kernels::SurfaceModel)
+  std::vector<kernels::SurfaceChain> chains_flat_;
+  std::vector<S> sections_, ring_rest_, n0_local_, n0_free_, t0_free_;
   std::vector<S> rest_volume_;
 };
 

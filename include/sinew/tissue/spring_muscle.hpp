@@ -308,13 +308,15 @@ class SpringMuscle {
                                                        arrays(damping_), g(0), g(1), g(2), n_});
   }
 
-  /// Calls f(vector, written) for every array that a kernel of this tissue reads (none is
-  /// written by its kernels), for a copy of them in other memory (DeviceArrays).
+  /// Calls f(vector, written) for every array that a kernel of this tissue reads, `written` where
+  /// a kernel writes it (only the surfaces' update writes: MuscleSurface::visit_arrays), for a copy
+  /// of them in other memory (DeviceArrays).
   template <class F>
   void visit_arrays(F&& f) const {
     for (const std::vector<S>* a : {&k_, &rest_, &rest_eff_, &damping_, &active_, &inv_mass_, &mass_}) f(*a, false);
     f(torque_ends_, false);
     ends_.visit_arrays(f);
+    if (surface_) surface_->visit_arrays(f);
   }
 
   /// Nanoseconds of one thread per force evaluation: 1.5 ns a point, the spring pass measured in cache here
