@@ -79,6 +79,10 @@ add_test(NAME "compile-fail: a tissue that does not list its arrays in a DeviceS
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE_TISSUE ${fail_src} COMMAND_EXPAND_LISTS)
 set_tests_properties("compile-fail: a tissue that does not list its arrays in a DeviceScene" PROPERTIES
   PASS_REGULAR_EXPRESSION "does not list its arrays")
+add_test(NAME "compile-fail: a collision rule that does not run on a device in a DeviceScene"
+  COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} -DSINEW_FAIL_DEVICE_COLLISION ${fail_src} COMMAND_EXPAND_LISTS)
+set_tests_properties("compile-fail: a collision rule that does not run on a device in a DeviceScene" PROPERTIES
+  PASS_REGULAR_EXPRESSION "the collision rules that run on a device are NoCollision and")
 add_test(NAME "compile-fail: control with the right policies compiles"
   COMMAND ${CMAKE_CXX_COMPILER} ${fail_flags} ${fail_src} COMMAND_EXPAND_LISTS)
 

@@ -275,28 +275,31 @@ void BM_CudaSceneStep(benchmark::State& st) {
   sinew::SceneOptions<S> o;
   o.dt = S(5e-4);
   o.check_interval = 0;
-  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::ShapeMatchingSkin<S>> scene(
-      sinew::Skeleton<S>{}, o,
-      sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, S(0.01), S(500), S(0.05), S(0.001))));
+  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::ShapeMatchingSkin<S>>
+      scene(sinew::Skeleton<S>{}, o,
+            sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, S(0.01), S(500), S(0.05), S(0.001))));
   // per point: the fit and gather's arrays (BM_CudaGridFit, BM_CudaGridGather) and the update's 5 values a dof
   const double bytes = (6 + 2 + 8 + 12 + 6 + 12 + 4 + 3 + 15) * double(sizeof(S));
   timed(st, index(n) * n * n, bytes, [&] { scene.step(); });
 }
 
-/// The knee scene without a collision rule (the phantom's model, 3.4k values of state, dt 6e-4 s,
-/// semi-implicit Euler, the energy check every step as in knee_flexion), stepped on the GPU:
-/// microseconds a step, launch-bound at this size; real-time factor = 600 us / that.
+/// The knee scene (the phantom's model, 3.4k values of state, dt 6e-4 s, semi-implicit Euler, the
+/// energy check every step as in knee_flexion) with the collision rule Collision (NoCollision, or
+/// the knee example's ClosestPointProjection), stepped on the GPU: microseconds a step,
+/// launch-bound at this size; real-time factor = 600 us / that.
+template <class Collision>
 void BM_CudaKneeStep(benchmark::State& st) {
   using S = double;
   const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
   sinew::SceneOptions<S> o;
   o.dt = 6e-4;
-  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+  sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, Collision, sinew::SpringMuscle<S>,
+                     sinew::ShapeMatchingSkin<S>>
       scene(model.skeleton, o, model.muscles, model.fat);
   const index dofs = scene.dof_count();
   timed(st, 1, 0, [&] {
     const S a = sinew::model::flexor_activation(scene.time(), S(0.85));
-    scene.update_tissue<0>([&](auto& m) { m.set_activation(0, a), m.set_activation(1, a); });
+    scene.template update_tissue<0>([&](auto& m) { m.set_activation(0, a), m.set_activation(1, a); });
     scene.step();
   });
   st.counters["dofs"] = double(dofs);
@@ -325,7 +328,8 @@ BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSymplecticUpdate, double)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSceneStep, float)->Apply(sizes);
 BENCHMARK_TEMPLATE(BM_CudaSceneStep, double)->Apply(sizes);
-BENCHMARK(BM_CudaKneeStep)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_CudaKneeStep, sinew::NoCollision)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_CudaKneeStep, sinew::ClosestPointProjection)->UseManualTime()->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv) {
   std::string why;

@@ -115,12 +115,13 @@ void BM_KneeScene(benchmark::State& state) {
   state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-/// The knee example's whole model without a collision rule (muscles with surfaces, the fat
-/// lattice; dt 6e-4 s, checks on every step, the flexors at 0.5), one thread: a Scene (range 0 = 0),
-/// and the same steps as a DeviceScene on host memory (range 0 = 1: the device path's passes,
-/// one-thread skeleton kernels and array maps, run by the CPU; the same numbers, tests/cuda).
-/// `x_realtime` is simulated seconds per wall second.
-void BM_KneeFreeScene(benchmark::State& state) {
+/// The knee example's whole model (muscles with surfaces, the fat lattice; dt 6e-4 s, checks on
+/// every step, the flexors at 0.5) with the collision rule Collision, one thread: a Scene (range 0
+/// = 0), and the same steps as a DeviceScene on host memory (range 0 = 1: the device path's passes,
+/// one-thread skeleton kernels and array maps, run by the CPU; the same numbers, tests/cuda and
+/// tests/collide). `x_realtime` is simulated seconds per wall second.
+template <class Collision>
+void knee_scene_or_device(benchmark::State& state) {
   const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
   sinew::SceneOptions<S> o;
   o.dt = 6e-4;
@@ -129,18 +130,25 @@ void BM_KneeFreeScene(benchmark::State& state) {
     for (auto _ : state) scene.step();
   };
   if (state.range(0) == 0) {
-    sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>,
+    sinew::Scene<sinew::SemiImplicitEuler, Collision, sinew::Serial, sinew::SpringMuscle<S>,
                  sinew::ShapeMatchingSkin<S>>
         scene(model.skeleton, o, model.muscles, model.fat);
-    run(scene, [&](S a) { scene.tissue<0>().set_activation(0, a), scene.tissue<0>().set_activation(1, a); });
+    run(scene,
+        [&](S a) { scene.template tissue<0>().set_activation(0, a), scene.template tissue<0>().set_activation(1, a); });
   } else {
-    sinew::DeviceScene<sinew::HostDevice<>, sinew::SemiImplicitEuler, sinew::SpringMuscle<S>,
+    sinew::DeviceScene<sinew::HostDevice<>, sinew::SemiImplicitEuler, Collision, sinew::SpringMuscle<S>,
                        sinew::ShapeMatchingSkin<S>>
         scene(model.skeleton, o, model.muscles, model.fat);
-    run(scene, [&](S a) { scene.update_tissue<0>([&](auto& m) { m.set_activation(0, a), m.set_activation(1, a); }); });
+    run(scene, [&](S a) {
+      scene.template update_tissue<0>([&](auto& m) { m.set_activation(0, a), m.set_activation(1, a); });
+    });
   }
   state.counters["x_realtime"] = benchmark::Counter(o.dt, benchmark::Counter::kIsIterationInvariantRate);
 }
+/// Without a collision rule.
+void BM_KneeFreeScene(benchmark::State& state) { knee_scene_or_device<sinew::NoCollision>(state); }
+/// With the paper's projection rule (as the knee example).
+void BM_KneeProjectionScene(benchmark::State& state) { knee_scene_or_device<sinew::ClosestPointProjection>(state); }
 
 }  // namespace
 
@@ -157,5 +165,7 @@ SINEW_BENCH_STREAM_PROBE();
 BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::RK4)->UseRealTime();
-BENCHMARK(BM_KneeFreeScene)->Arg(0)->Arg(1)->Iterations(3000)->UseRealTime();  // the same 1.8 s of motion each
+// the same 1.8 s of motion each
+BENCHMARK(BM_KneeFreeScene)->Arg(0)->Arg(1)->Iterations(3000)->UseRealTime();
+BENCHMARK(BM_KneeProjectionScene)->Arg(0)->Arg(1)->Iterations(3000)->UseRealTime();
 BENCHMARK_MAIN();

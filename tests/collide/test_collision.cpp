@@ -101,6 +101,43 @@ TEMPLATE_TEST_CASE("Collision rules: muscles and fat points keep out of bone cap
   for (sinew::index i = 0; i < f.size; ++i) CHECK(std::hypot(f.x[i], f.y[i]) >= r - 1e-12);
 }
 
+TEST_CASE("ClosestPointProjection on a device: a DeviceScene on host memory moves every point as Scene does",
+          "[collide][device]") {
+  // the two scenes above where the rule acts: the lattice through the rod, and the rod's axis and
+  // the lattice through a bone capsule; every value after 20 steps equal, and the muscle surfaces'
+  // vertices (the rule's re-update of a muscle whose axis it moved) too
+  auto compare = [](const sinew::Skeleton<S>& bone, const vec3& corner, sinew::index n, S h) {
+    RodScene<sinew::ClosestPointProjection> cpu(bone, still(), with_surfaces(rod()),
+                                                sinew::ShapeMatchingSkin<S>(box(n, h, corner)));
+    sinew::DeviceScene<sinew::HostDevice<>, sinew::SemiImplicitEuler, sinew::ClosestPointProjection,
+                       sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+        dev(bone, still(), with_surfaces(rod()), sinew::ShapeMatchingSkin<S>(box(n, h, corner)));
+    const auto start = cpu.template positions<1>();
+    std::vector<S> x0v(start.x, start.x + start.size);
+    x0v.insert(x0v.end(), start.y, start.y + start.size), x0v.insert(x0v.end(), start.z, start.z + start.size);
+    const auto x0 = sinew::points_in_blocks<const S>(x0v.data(), start.size);
+    for (int k = 0; k < 20; ++k) cpu.step(), dev.step();
+    const auto& host = dev.download();
+    const sinew::ConstStateView<S> a = cpu.state(), b = host.state();
+    REQUIRE(a.n == b.n);
+    std::size_t differ = 0;
+    for (sinew::index i = 0; i < a.n; ++i) differ += (a.q[i] != b.q[i]) + (a.v[i] != b.v[i]);
+    CHECK(differ == 0);
+    const auto *sa = cpu.template tissue<0>().surface(), *sb = host.template tissue<0>().surface();
+    std::size_t vertices_differ = 0;
+    for (sinew::index k = 0; k < sa->vertex_count(); ++k)
+      vertices_differ += sa->vertices().get(k) != sb->vertices().get(k);
+    CHECK(vertices_differ == 0);
+    // the rule moved the lattice (not a test of nothing)
+    S moved = 0;
+    for (sinew::index i = 0; i < start.size; ++i)
+      moved = std::max(moved, (host.template positions<1>().get(i) - x0.get(i)).norm());
+    CHECK(moved > 1e-3);
+  };
+  SECTION("fat through a muscle") { compare(sinew::Skeleton<S>{}, vec3(-0.03, -0.03, -0.03), 7, 0.01); }
+  SECTION("a muscle and fat through a bone") { compare(capsule_bone(0.01), vec3(0.03, -0.02, -0.02), 5, 0.01); }
+}
+
 TEST_CASE("FullCollision: a point fast enough to cross a muscle in one step stops on its near side", "[collide]") {
   // a small lattice 3 to 5 mm above the rod moves down at 60 m/s with dt = 1 ms: 6 cm in one
   // step, more than the rod's 4 cm diameter plus the gap, so its end position is below the rod

@@ -39,6 +39,10 @@ TEMPLATE_TEST_CASE("DeviceScene: a short knee scene on the device matches the CP
                    sinew::SemiImplicitEuler, sinew::RK4) {
   cuda_checks::check_device_scene<TestDevice, TestType>(test_device());
 }
+TEMPLATE_TEST_CASE("DeviceScene: the knee with the projection rule on the device matches the CPU's", "[cuda][scene]",
+                   sinew::SemiImplicitEuler, sinew::RK4) {
+  cuda_checks::check_device_scene<TestDevice, TestType, sinew::ClosestPointProjection>(test_device(), 200);
+}
 TEST_CASE("DeviceScene: a blow-up on the device is detected and named", "[cuda][scene]") {
   cuda_checks::check_device_scene_unstable(test_device());
 }

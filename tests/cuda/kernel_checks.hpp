@@ -549,13 +549,13 @@ void check_knee_forces(const Device& dev) {
 /// 0.4 s into its ramp, so that it acts from the first step (0.17) and changes every step.
 inline double knee_test_activation(double t) { return sinew::model::flexor_activation(t + 0.4, 0.85); }
 
-/// The knee scene without a collision rule (the phantom's model, dt 6e-4 s, the flexors driven by
-/// knee_test_activation), stepped `steps` times on the CPU (Scene, Serial) by
-/// knee_state.cpp's host code: the flat state, positions then velocities.
-template <class Integrator>
-std::vector<double> knee_free_on_cpu(index steps);
+/// The knee scene with the collision rule Collision (NoCollision or ClosestPointProjection; the
+/// phantom's model, dt 6e-4 s, the flexors driven by knee_test_activation), stepped `steps` times
+/// on the CPU (Scene, Serial) by knee_state.cpp's host code: the flat state, positions then velocities.
+template <class Integrator, class Collision>
+std::vector<double> knee_on_cpu(index steps);
 
-/// The knee scene's parts for a DeviceScene, as knee_free_on_cpu builds them.
+/// The knee scene's parts for a DeviceScene, as knee_on_cpu builds them.
 struct KneeParts {
   sinew::Skeleton<double> skeleton;
   sinew::SceneOptions<double> options;
@@ -574,14 +574,19 @@ KneeParts knee_parts();
 /// differences add up without growing (check_integrator's argument): positions within
 /// N (2 eps L + dt^2 128 eps s_max), velocities within N (2 eps V + dt 128 eps s_max); the check
 /// allows 8 times that. A wrong array, pointer or pass is off by the motion.
-template <class Device, class Integrator>
-void check_device_scene(const Device& dev) {
+///
+/// With ClosestPointProjection (`steps` long enough for the rule to move fat points: the run
+/// must differ from the one without it) the rule's passes run on the device too: on host memory
+/// every value is again equal; on a GPU the bound above holds while no inside-or-out decision
+/// flips (a point within rounding of a surface), and a projected point rounds a few more times
+/// (the closest point, 16 eps L), which the 8 times cover.
+template <class Device, class Integrator, class Collision = sinew::NoCollision>
+void check_device_scene(const Device& dev, index steps = 50) {
   using S = double;
-  const index steps = 50;
-  const std::vector<S> cpu = knee_free_on_cpu<Integrator>(steps);
+  const std::vector<S> cpu = knee_on_cpu<Integrator, Collision>(steps);
   KneeParts k = knee_parts();
-  sinew::DeviceScene<Device, Integrator, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
-      k.skeleton, k.options, k.muscles, k.fat, Integrator{}, dev);
+  sinew::DeviceScene<Device, Integrator, Collision, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
+      k.skeleton, k.options, k.muscles, k.fat, Integrator{}, Collision{}, dev);
   const std::vector<S> start = [&] {
     const sinew::ConstStateView<S> s = scene.host().state();
     std::vector<S> out(s.q, s.q + s.n);
@@ -636,6 +641,14 @@ void check_device_scene(const Device& dev) {
   std::vector<S> scale(cpu.size());
   for (std::size_t i = 0; i < cpu.size(); ++i) scale[i] = i < std::size_t(s.n) ? tol_q : tol_v;
   require_close("device scene: state after " + std::to_string(steps) + " steps", cpu, got, scale, S(1));
+  if constexpr (!std::is_same_v<Collision, sinew::NoCollision>) {
+    // the rule acted: without it the state is off by more than the tolerance
+    const std::vector<S> free = knee_on_cpu<Integrator, sinew::NoCollision>(steps);
+    std::size_t apart = 0;
+    for (std::size_t i = 0; i < cpu.size(); ++i) apart += std::abs(free[i] - cpu[i]) > 1e3 * scale[i];
+    INFO("values the projection rule changed by more than 1000 times the tolerance: " << apart);
+    CHECK(apart > 0);
+  }
 }
 
 /// The step at which the knee scene without a collision rule, at time step dt, throws Unstable
@@ -653,8 +666,9 @@ void check_device_scene_unstable(const Device& dev) {
   const index steps = 200;
   KneeParts k = knee_parts();
   k.options.dt = dt;
-  sinew::DeviceScene<Device, sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
-      k.skeleton, k.options, k.muscles, k.fat, sinew::SemiImplicitEuler{}, dev);
+  sinew::DeviceScene<Device, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::SpringMuscle<S>,
+                     sinew::ShapeMatchingSkin<S>>
+      scene(k.skeleton, k.options, k.muscles, k.fat, sinew::SemiImplicitEuler{}, {}, dev);
   std::string message;
   try {
     while (scene.step_count() < steps) scene.step();

@@ -46,14 +46,14 @@ KneeParts knee_parts() {
   return {model.skeleton, o, model.muscles, model.fat};
 }
 
-template <class Integrator>
-using KneeFree = sinew::Scene<Integrator, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<double>,
-                              sinew::ShapeMatchingSkin<double>>;
+template <class Integrator, class Collision = sinew::NoCollision>
+using KneeScene =
+    sinew::Scene<Integrator, Collision, sinew::Serial, sinew::SpringMuscle<double>, sinew::ShapeMatchingSkin<double>>;
 
-template <class Integrator>
-std::vector<double> knee_free_on_cpu(index steps) {
+template <class Integrator, class Collision>
+std::vector<double> knee_on_cpu(index steps) {
   const KneeParts k = knee_parts();
-  KneeFree<Integrator> scene(k.skeleton, k.options, k.muscles, k.fat);
+  KneeScene<Integrator, Collision> scene(k.skeleton, k.options, k.muscles, k.fat);
   for (index i = 0; i < steps; ++i) {
     for (const index f : {0, 1}) scene.template tissue<0>().set_activation(f, knee_test_activation(scene.time()));
     scene.step();
@@ -63,13 +63,15 @@ std::vector<double> knee_free_on_cpu(index steps) {
   out.insert(out.end(), s.v, s.v + s.n);
   return out;
 }
-template std::vector<double> knee_free_on_cpu<sinew::SemiImplicitEuler>(index);
-template std::vector<double> knee_free_on_cpu<sinew::RK4>(index);
+template std::vector<double> knee_on_cpu<sinew::SemiImplicitEuler, sinew::NoCollision>(index);
+template std::vector<double> knee_on_cpu<sinew::RK4, sinew::NoCollision>(index);
+template std::vector<double> knee_on_cpu<sinew::SemiImplicitEuler, sinew::ClosestPointProjection>(index);
+template std::vector<double> knee_on_cpu<sinew::RK4, sinew::ClosestPointProjection>(index);
 
 std::pair<index, std::string> knee_unstable_on_cpu(double dt, index steps) {
   KneeParts k = knee_parts();
   k.options.dt = dt;
-  KneeFree<sinew::SemiImplicitEuler> scene(k.skeleton, k.options, k.muscles, k.fat);
+  KneeScene<sinew::SemiImplicitEuler> scene(k.skeleton, k.options, k.muscles, k.fat);
   try {
     while (scene.step_count() < steps) scene.step();
   } catch (const sinew::Unstable& u) {

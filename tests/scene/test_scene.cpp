@@ -73,8 +73,9 @@ TEST_CASE("DeviceScene: on host memory, the knee's steps are bitwise the same on
   sinew::SceneOptions<S> o;
   o.dt = 6e-4;
   auto run = [&](auto device) {
-    sinew::DeviceScene<decltype(device), sinew::SemiImplicitEuler, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
-        scene(model.skeleton, o, model.muscles, model.fat, {}, device);
+    sinew::DeviceScene<decltype(device), sinew::SemiImplicitEuler, sinew::ClosestPointProjection,
+                       sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>
+        scene(model.skeleton, o, model.muscles, model.fat, {}, {}, device);
     scene.template update_tissue<0>([](auto& m) { m.set_activation(0, 0.6), m.set_activation(1, 0.6); });
     for (int i = 0; i < 200; ++i) scene.step();
     const sinew::ConstStateView<S> st = scene.download().state();

@@ -13,6 +13,63 @@
 
 namespace sinew {
 
+namespace detail {
+
+/// The axis points [first, last] of one muscle out of the bones' capsules, to each capsule's
+/// radius plus `clearance` (the muscle's rest radius); returns whether any moved.
+SINEW_HD_TEMPLATE
+template <class Capsules, class S>
+SINEW_HD bool axis_out_of_capsules(const Capsules& capsules, S clearance, S offset, Points<S> x, Points<S> v,
+                                   const S* inv, index first, index last) {
+  bool moved = false;
+  for (index i = first; i <= last; ++i)
+    if (inv[i] != 0)
+      for (const auto& c : capsules) moved = project_out_of_capsule(c, c.radius + clearance, offset, x, v, i) || moved;
+  return moved;
+}
+
+/// Whether fat point i at p is surely in no muscle: its distance bound to the muscles, less how
+/// far they and it moved since it was taken, is positive.
+template <class S>
+struct SurelyOutsideMuscles {
+  const S* bound;  ///< 2 per point, or null: no bounds kept
+  Points<S> at;
+  S muscle_drift;
+  index i;
+  SINEW_HD bool operator()(const Eigen::Matrix<S, 3, 1>& p) const {
+    return bound != nullptr && bound[2 * i] - muscle_drift - (p - at.get(i)).norm() > 0;
+  }
+};
+
+/// ClosestPointProjection's pass over the fat points of one tissue, a kernel over its points:
+/// fresh distance bounds where asked, the exact skip, then fat_out. Mesh and Capsule: MeshView and
+/// CapsuleView on the host, FlatMesh and FlatCapsule on a device.
+template <class Mesh, class Capsule, class S>
+struct FatProjection {
+  Span<const Mesh> meshes;
+  Span<const Capsule> capsules;
+  S offset;
+  Points<S> x, v;
+  const S* inv;
+  S* bound;        ///< 2 per point (to the muscles; to the muscles and bones), or null: no bounds kept
+  Points<S> at;    ///< where each point's bounds were taken
+  bool fresh;      ///< take the bounds anew
+  const S* drift;  ///< the largest move since the bounds: of a muscle, of anything
+  SINEW_HD_TEMPLATE SINEW_HD void operator()(index i) const {
+    if (inv[i] == 0) return;
+    if (bound != nullptr && fresh) {
+      bound[2 * i] = distance_bound(meshes, x.get(i));
+      bound[2 * i + 1] = min_hd(bound[2 * i], capsule_bound(capsules, x.get(i)));
+      at.set(i, x.get(i));
+    }
+    // outside every muscle and bone for sure while bound - drift - |p - at| > 0
+    if (bound != nullptr && bound[2 * i + 1] - drift[1] - (x.get(i) - at.get(i)).norm() > 0) return;
+    fat_out(meshes, capsules, offset, x, v, i, SurelyOutsideMuscles<S>{bound, at, drift[0], i});
+  }
+};
+
+}  // namespace detail
+
 /// The paper's rule (DESIGN.md section 1, item 6): after each step, every fat point inside a
 /// muscle's closed surface moves to the closest point of that surface, pushed `offset` [m]
 /// beyond it; its velocity relative to the surface loses its inward normal part (an inelastic
@@ -55,12 +112,8 @@ struct ClosestPointProjection {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
         const S* inv = t.inverse_mass().data();
         for (index m = 0; m < t.muscle_count(); ++m) {
-          const S clearance = t.rest_radius(m);
-          bool moved = false;
-          for (index i = t.first_point(m); i <= t.first_point(m) + t.muscle(m).segments; ++i)
-            if (inv[i] != 0)
-              for (const auto& c : capsules)
-                moved = detail::project_out_of_capsule(c, c.radius + clearance, off, x, v, i) || moved;
+          const bool moved = detail::axis_out_of_capsules(capsules, t.rest_radius(m), off, x, v, inv, t.first_point(m),
+                                                          t.first_point(m) + t.muscle(m).segments);
           // the scene rebuilt the surfaces after the step; again where an axis point moved
           if (moved) detail::update_surface(t, m, scene.current_poses().data(), Points<const S>(x));
         }
@@ -108,24 +161,19 @@ struct ClosestPointProjection {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
         // each point moves only itself against read-only surfaces: the points run in parallel
         // under the scene's policy, with the same result on any thread count
-        const S* inv = t.inverse_mass().data();
-        const auto* m = &meshes;
-        const auto* c = &capsules;
-        // per point: its bound to the muscles, then to the muscles and the bones
-        S* bound = use ? st.bound.data() + 2 * first : nullptr;
-        const Points<S> at = use ? points_in_blocks(st.at.data(), fat_points).sub(first, x.size) : Points<S>{};
-        for_each(scene.execution(), x.size, [=](index i) {
-          if (inv[i] == 0) return;
-          if (use && fresh) {
-            bound[2 * i] = detail::distance_bound(*m, x.get(i));
-            bound[2 * i + 1] = std::min(bound[2 * i], detail::capsule_bound(*c, x.get(i)));
-            at.set(i, x.get(i));
-          }
-          // outside every muscle (and bone) for sure while bound - drift - |p - at| > 0
-          auto outside = [&](const vec3& p) { return use && bound[2 * i] - muscle_drift - (p - at.get(i)).norm() > 0; };
-          if (use && bound[2 * i + 1] - drift - (x.get(i) - at.get(i)).norm() > 0) return;
-          detail::fat_out(*m, *c, off, x, v, i, outside);
-        });
+        const S drifts[2] = {muscle_drift, drift};
+        for_each(scene.execution(), x.size,
+                 detail::FatProjection<detail::MeshView<S>, detail::CapsuleView<S>, S>{
+                     {meshes.data(), index(meshes.size())},
+                     {capsules.data(), index(capsules.size())},
+                     off,
+                     x,
+                     v,
+                     t.inverse_mass().data(),
+                     use ? st.bound.data() + 2 * first : nullptr,
+                     use ? points_in_blocks(st.at.data(), fat_points).sub(first, x.size) : Points<S>{},
+                     use && fresh,
+                     drifts});
         first += x.size;
       }
     });

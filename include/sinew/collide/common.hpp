@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "sinew/core/math.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/geometry/closest.hpp"
 #include "sinew/skeleton/skeleton.hpp"
@@ -55,9 +56,22 @@ void update_surface(T& t, index m, const Pose<S>* poses, Points<const S> x) {
     t.after_step(poses, x);
 }
 
+/// The point of `points` nearest to p (its index; the first of equals).
+template <class S>
+SINEW_HD index nearest_point(Points<const S> points, const Eigen::Matrix<S, 3, 1>& p) {
+  index near = 0;
+  S nd = S(1e30);
+  for (index k = 0; k < points.size; ++k) {
+    const S d = (points.get(k) - p).squaredNorm();
+    if (d < nd) nd = d, near = k;
+  }
+  return near;
+}
+
 /// A closed triangle mesh with its bounds, and the velocity of the axis it surrounds.
 template <class S>
 struct MeshView {
+  using scalar = S;
   Points<const S> vertices;
   const std::array<index, 3>* triangles;
   index first_triangle, last_triangle;
@@ -73,19 +87,44 @@ struct MeshView {
   index ring_vertices = 0;
 
   /// The axis point nearest to p (its index in `axis`).
-  index nearest_axis_point(const Eigen::Matrix<S, 3, 1>& p) const {
-    index near = 0;
-    S nd = S(1e30);
-    for (index k = 0; k < axis.size; ++k) {
-      const S d = (axis.get(k) - p).squaredNorm();
-      if (d < nd) nd = d, near = k;
-    }
-    return near;
-  }
+  index nearest_axis_point(const Eigen::Matrix<S, 3, 1>& p) const { return detail::nearest_point(axis, p); }
   /// The velocity of the surface near p: that of the nearest axis point.
   Eigen::Matrix<S, 3, 1> velocity_near(const Eigen::Matrix<S, 3, 1>& p) const {
     return axis_velocity.get(nearest_axis_point(p));
   }
+  // what the inside and closest-point tests read (FlatMesh offers the same)
+  const Eigen::Matrix<S, 3, 1>& box_lo() const { return lo; }
+  const Eigen::Matrix<S, 3, 1>& box_hi() const { return hi; }
+  index slab_count() const { return static_cast<index>(slabs.size()); }
+  const Eigen::Matrix<S, 3, 1>& slab_lo(index r) const { return slabs[std::size_t(r)].first; }
+  const Eigen::Matrix<S, 3, 1>& slab_hi(index r) const { return slabs[std::size_t(r)].second; }
+  S slab_r2(index r) const { return slab_radius2[std::size_t(r)]; }
+};
+
+/// A MeshView over plain arrays (every value trivially copyable): the form a device's kernels
+/// read, its box and slabs written by the kernels that follow the surface (MeshBounds, SlabBounds).
+template <class S>
+struct FlatMesh {
+  using scalar = S;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  Points<const S> vertices;
+  const std::array<index, 3>* triangles;
+  index first_triangle, last_triangle;
+  S lo[3], hi[3];
+  Points<const S> axis, axis_velocity;
+  S* slab_box;      ///< 6 per slab: its lower, then upper corner
+  S* slab_radius2;  ///< per slab, as MeshView::slab_radius2
+  index slabs;
+  index first_vertex, last_vertex, first_axis_point, ring_vertices;
+
+  SINEW_HD index nearest_axis_point(const vec3& p) const { return nearest_point(axis, p); }
+  SINEW_HD vec3 velocity_near(const vec3& p) const { return axis_velocity.get(nearest_axis_point(p)); }
+  SINEW_HD vec3 box_lo() const { return vec3(lo[0], lo[1], lo[2]); }
+  SINEW_HD vec3 box_hi() const { return vec3(hi[0], hi[1], hi[2]); }
+  SINEW_HD index slab_count() const { return slabs; }
+  SINEW_HD vec3 slab_lo(index r) const { return vec3(slab_box[6 * r], slab_box[6 * r + 1], slab_box[6 * r + 2]); }
+  SINEW_HD vec3 slab_hi(index r) const { return vec3(slab_box[6 * r + 3], slab_box[6 * r + 4], slab_box[6 * r + 5]); }
+  SINEW_HD S slab_r2(index r) const { return slab_radius2[r]; }
 };
 
 /// A bone capsule in world coordinates with the bone's pose (for its surface velocity).
@@ -94,6 +133,18 @@ struct CapsuleView {
   Eigen::Matrix<S, 3, 1> a, b;
   S radius;
   const Pose<S>* pose;
+  SINEW_HD Eigen::Matrix<S, 3, 1> end_a() const { return a; }
+  SINEW_HD Eigen::Matrix<S, 3, 1> end_b() const { return b; }
+};
+
+/// A CapsuleView over plain values (trivially copyable), for a device's memory.
+template <class S>
+struct FlatCapsule {
+  S a[3], b[3];
+  S radius;
+  const Pose<S>* pose;
+  SINEW_HD Eigen::Matrix<S, 3, 1> end_a() const { return {a[0], a[1], a[2]}; }
+  SINEW_HD Eigen::Matrix<S, 3, 1> end_b() const { return {b[0], b[1], b[2]}; }
 };
 
 /// The bones' capsules at the scene's current poses.
@@ -111,6 +162,41 @@ std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scen
   return capsules;
 }
 
+/// The box of vertices [first, last) of v.
+template <class S>
+SINEW_HD void vertex_box(Points<const S> v, index first, index last, Eigen::Matrix<S, 3, 1>& lo,
+                         Eigen::Matrix<S, 3, 1>& hi) {
+  lo = Eigen::Matrix<S, 3, 1>::Constant(S(1e30));
+  hi = Eigen::Matrix<S, 3, 1>::Constant(S(-1e30));
+  for (index k = first; k < last; ++k) {
+    lo = lo.cwiseMin(v.get(k));
+    hi = hi.cwiseMax(v.get(k));
+  }
+}
+
+/// The largest squared distance from c of the K vertices of v from `first` (a ring's radius about its axis point).
+template <class S>
+SINEW_HD S ring_radius2(Points<const S> v, index first, index K, const Eigen::Matrix<S, 3, 1>& c) {
+  S r2 = S(0);
+  for (index k = first; k < first + K; ++k) r2 = max_hd(r2, (v.get(k) - c).squaredNorm());
+  return r2;
+}
+
+/// Slab r of a muscle surface (vertices v, its rings of K from v0, its axis points `axis`): the
+/// box of its two rings and axis points, and the larger of its rings' squared radii about their
+/// axis points (the capsule of that radius about the axis segment holds the slab).
+template <class S>
+SINEW_HD void slab_bounds(Points<const S> v, index v0, index K, Points<const S> axis, index r,
+                          Eigen::Matrix<S, 3, 1>& lo, Eigen::Matrix<S, 3, 1>& hi, S& radius2) {
+  lo = axis.get(r).cwiseMin(axis.get(r + 1));
+  hi = axis.get(r).cwiseMax(axis.get(r + 1));
+  for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
+    lo = lo.cwiseMin(v.get(k));
+    hi = hi.cwiseMax(v.get(k));
+  }
+  radius2 = max_hd(ring_radius2(v, v0 + r * K, K, axis.get(r)), ring_radius2(v, v0 + (r + 1) * K, K, axis.get(r + 1)));
+}
+
 /// Appends the closed surfaces of a muscle tissue `t` (axis positions x, velocities v) to meshes.
 template <class T, class S>
 void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector<MeshView<S>>& meshes) {
@@ -123,8 +209,8 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
                    surf->triangles().data(),
                    surf->first_triangle(m),
                    surf->first_triangle(m + 1),
-                   vec3::Constant(S(1e30)),
-                   vec3::Constant(S(-1e30)),
+                   vec3::Zero(),
+                   vec3::Zero(),
                    x.sub(f, n),
                    v.sub(f, n),
                    {}};
@@ -132,27 +218,13 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
     mv.last_vertex = surf->first_vertex(m + 1);
     mv.first_axis_point = f;
     mv.ring_vertices = surf->ring_vertices(m);
-    for (index k = mv.first_vertex; k < mv.last_vertex; ++k) {
-      mv.lo = mv.lo.cwiseMin(surf->vertices().get(k));
-      mv.hi = mv.hi.cwiseMax(surf->vertices().get(k));
-    }
-    const index K = mv.ring_vertices, v0 = mv.first_vertex;
-    // each ring's radius about its axis point: a slab's vertices lie within the larger of its two
-    // rings' radii of its axis segment
-    std::vector<S> ring_r2(static_cast<std::size_t>(n), S(0));
-    for (index r = 0; r < n; ++r)
-      for (index k = v0 + r * K; k < v0 + (r + 1) * K; ++k)
-        ring_r2[std::size_t(r)] =
-            std::max(ring_r2[std::size_t(r)], (surf->vertices().get(k) - x.get(f + r)).squaredNorm());
+    vertex_box(mv.vertices, mv.first_vertex, mv.last_vertex, mv.lo, mv.hi);
     for (index r = 0; r + 1 < n; ++r) {
-      // the slab's closed surface: its side and the two ring fans around its axis points
-      vec3 lo = x.get(f + r).cwiseMin(x.get(f + r + 1)), hi = x.get(f + r).cwiseMax(x.get(f + r + 1));
-      for (index k = v0 + r * K; k < v0 + (r + 2) * K; ++k) {
-        lo = lo.cwiseMin(surf->vertices().get(k));
-        hi = hi.cwiseMax(surf->vertices().get(k));
-      }
+      vec3 lo, hi;
+      S r2;
+      slab_bounds(mv.vertices, mv.first_vertex, mv.ring_vertices, mv.axis, r, lo, hi, r2);
       mv.slabs.push_back({lo, hi});
-      mv.slab_radius2.push_back(std::max(ring_r2[std::size_t(r)], ring_r2[std::size_t(r + 1)]));
+      mv.slab_radius2.push_back(r2);
     }
     meshes.push_back(std::move(mv));
   }
@@ -162,31 +234,34 @@ void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector
 /// side between rings r and r + 1 and the fans of those rings around their axis points). The
 /// fans of neighbouring slabs cancel, so the slabs' numbers sum to the whole surface's; a slab's
 /// number is 0 outside its bounds. The side triangles are the mesh's (MuscleSurface's order:
-/// 2 K per segment, ring by ring).
-template <class S>
-S slab_winding_number(const MeshView<S>& mesh, index r, const Eigen::Matrix<S, 3, 1>& p) {
+/// 2 K per segment, ring by ring). Mesh: MeshView or FlatMesh.
+SINEW_HD_TEMPLATE
+template <class Mesh>
+SINEW_HD typename Mesh::scalar slab_winding_number(const Mesh& mesh, index r,
+                                                   const Eigen::Matrix<typename Mesh::scalar, 3, 1>& p) {
+  using S = typename Mesh::scalar;
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const index K = mesh.ring_vertices, first = mesh.first_vertex + r * K;
-  // each of the slab's 2 K + 2 points once, from p, with its length: local 0..K-1 ring r,
-  // K..2K-1 ring r + 1, 2K and 2K+1 the axis points
+  // each of the slab's 2 K + 2 points from p, with its length: local 0..K-1 ring r, K..2K-1 ring
+  // r + 1, 2K and 2K+1 the axis points; kept for up to 64 ring points, else taken anew each time
+  // (the same values)
   constexpr index small = 64;
-  vec3 d_small[small + 2];
-  S l_small[small + 2];
-  std::vector<vec3> d_big;
-  std::vector<S> l_big;
-  vec3* d = d_small;
-  S* l = l_small;
-  if (2 * K > small) {
-    d_big.resize(std::size_t(2 * K + 2)), l_big.resize(std::size_t(2 * K + 2));
-    d = d_big.data(), l = l_big.data();
+  const bool kept = 2 * K <= small;
+  vec3 d[small + 2];
+  S l[small + 2];
+  auto from_p = [&](index j) -> vec3 {
+    return j < 2 * K ? vec3(mesh.vertices.get(first + j) - p) : vec3(mesh.axis.get(r + j - 2 * K) - p);
+  };
+  if (kept) {
+    for (index j = 0; j < 2 * K + 2; ++j) d[j] = from_p(j);
+    for (index j = 0; j < 2 * K + 2; ++j) l[j] = sqrt_hd(d[j].squaredNorm());
   }
-  for (index j = 0; j < 2 * K; ++j) d[j] = mesh.vertices.get(first + j) - p;
-  d[2 * K] = mesh.axis.get(r) - p, d[2 * K + 1] = mesh.axis.get(r + 1) - p;
-  for (index j = 0; j < 2 * K + 2; ++j) l[j] = detail::sqrt_hd(d[j].squaredNorm());
   auto omega = [&](index i, index j, index k) {
-    const vec3 &x = d[i], &y = d[j], &z = d[k];
+    const vec3 x = kept ? d[i] : from_p(i), y = kept ? d[j] : from_p(j), z = kept ? d[k] : from_p(k);
+    const S li = kept ? l[i] : sqrt_hd(x.squaredNorm()), lj = kept ? l[j] : sqrt_hd(y.squaredNorm()),
+            lk = kept ? l[k] : sqrt_hd(z.squaredNorm());
     const S num = x.dot(y.cross(z));
-    const S den = l[i] * l[j] * l[k] + x.dot(y) * l[k] + y.dot(z) * l[i] + z.dot(x) * l[j];
+    const S den = li * lj * lk + x.dot(y) * lk + y.dot(z) * li + z.dot(x) * lj;
     return geometry::atan2_approx(num, den);
   };
   S w = 0;
@@ -204,32 +279,54 @@ S slab_winding_number(const MeshView<S>& mesh, index r, const Eigen::Matrix<S, 3
   return w / S(2 * M_PI);  // each atan2 is half its triangle's solid angle
 }
 
+/// Whether p lies in the box [lo, hi].
+template <class S>
+SINEW_HD bool in_box(const Eigen::Matrix<S, 3, 1>& p, const Eigen::Matrix<S, 3, 1>& lo,
+                     const Eigen::Matrix<S, 3, 1>& hi) {
+  return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+}
+
 /// Whether p lies inside mesh: the sum of the winding numbers of the slabs whose box and capsule
 /// hold p (equal to the whole surface's winding number) is at least 1/2.
-template <class S>
-bool inside(const MeshView<S>& mesh, const Eigen::Matrix<S, 3, 1>& p) {
-  auto in = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
-    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
-  };
-  if (!in(mesh.lo, mesh.hi)) return false;
+SINEW_HD_TEMPLATE
+template <class Mesh>
+SINEW_HD bool inside(const Mesh& mesh, const Eigen::Matrix<typename Mesh::scalar, 3, 1>& p) {
+  using S = typename Mesh::scalar;
+  if (!in_box<S>(p, mesh.box_lo(), mesh.box_hi())) return false;
   S w = 0;
-  for (std::size_t r = 0; r < mesh.slabs.size(); ++r) {
-    if (!in(mesh.slabs[r].first, mesh.slabs[r].second)) continue;
-    const auto ri = static_cast<index>(r);
-    if ((p - geometry::closest_on_segment<S>(p, mesh.axis.get(ri), mesh.axis.get(ri + 1))).squaredNorm() >
-        mesh.slab_radius2[r])
+  for (index r = 0; r < mesh.slab_count(); ++r) {
+    if (!in_box<S>(p, mesh.slab_lo(r), mesh.slab_hi(r))) continue;
+    if ((p - geometry::closest_on_segment<S>(p, mesh.axis.get(r), mesh.axis.get(r + 1))).squaredNorm() >
+        mesh.slab_r2(r))
       continue;
-    w += slab_winding_number(mesh, ri, p);
+    w += slab_winding_number(mesh, r, p);
   }
   return w >= S(0.5);
 }
 
+/// Squared distance from p to the box [lo, hi].
+template <class S>
+SINEW_HD S box_distance2(const Eigen::Matrix<S, 3, 1>& p, const Eigen::Matrix<S, 3, 1>& lo,
+                         const Eigen::Matrix<S, 3, 1>& hi) {
+  return (p.cwiseMax(lo).cwiseMin(hi) - p).squaredNorm();
+}
+
+/// A point of a surface and the outward normal there (`first`, `second`, as a std::pair's, whose
+/// constructor is host code).
+template <class S>
+struct SurfacePoint {
+  Eigen::Matrix<S, 3, 1> first, second;
+};
+
 /// Closest point to p on the surface of mesh, and the outward normal of its triangle. The slabs
 /// are visited nearest box first; a slab whose box lies farther than the best point so far holds
-/// no nearer triangle (its side, and for the end slabs their caps, lie in its box).
-template <class S>
-std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>> closest_on_mesh(const MeshView<S>& mesh,
-                                                                          const Eigen::Matrix<S, 3, 1>& p) {
+/// no nearer triangle (its side, and for the end slabs their caps, lie in its box). A mesh of
+/// more than 64 slabs, or not in MuscleSurface's order, has every triangle visited.
+SINEW_HD_TEMPLATE
+template <class Mesh>
+SINEW_HD SurfacePoint<typename Mesh::scalar> closest_on_mesh(const Mesh& mesh,
+                                                             const Eigen::Matrix<typename Mesh::scalar, 3, 1>& p) {
+  using S = typename Mesh::scalar;
   using vec3 = Eigen::Matrix<S, 3, 1>;
   S best = S(1e30);
   vec3 c = p, n = vec3::Zero();
@@ -240,32 +337,37 @@ std::pair<Eigen::Matrix<S, 3, 1>, Eigen::Matrix<S, 3, 1>> closest_on_mesh(const 
     const S dist = (q - p).squaredNorm();
     if (dist < best) best = dist, c = q, n = (b - a).cross(d - a);
   };
-  const index slabs = static_cast<index>(mesh.slabs.size()), K = mesh.ring_vertices;
-  if (slabs == 0 || mesh.last_triangle - mesh.first_triangle != 2 * K * (slabs + 1)) {
+  constexpr index sorted = 64;
+  const index slabs = mesh.slab_count(), K = mesh.ring_vertices;
+  if (slabs == 0 || slabs > sorted || mesh.last_triangle - mesh.first_triangle != 2 * K * (slabs + 1)) {
     for (index t = mesh.first_triangle; t < mesh.last_triangle; ++t) visit(t);
-    return {c, n.normalized()};
+    return SurfacePoint<S>{c, n.normalized()};
   }
-  std::vector<std::pair<S, index>> order;
+  // the slabs by their box's distance, nearest first (ties in slab order): insertion sort
+  S box[sorted];
+  index order[sorted];
   for (index r = 0; r < slabs; ++r) {
-    const auto& [lo, hi] = mesh.slabs[std::size_t(r)];
-    order.push_back({(p.cwiseMax(lo).cwiseMin(hi) - p).squaredNorm(), r});
+    const S b = box_distance2<S>(p, mesh.slab_lo(r), mesh.slab_hi(r));
+    index j = r;
+    for (; j > 0 && box[j - 1] > b; --j) box[j] = box[j - 1], order[j] = order[j - 1];
+    box[j] = b, order[j] = r;
   }
-  std::sort(order.begin(), order.end());
   const index caps = mesh.first_triangle + 2 * K * slabs;  // then cap 0 and cap 1 alternate
-  for (const auto& [box, r] : order) {
-    if (box >= best) break;
+  for (index j = 0; j < slabs; ++j) {
+    if (box[j] >= best) break;
+    const index r = order[j];
     for (index t = mesh.first_triangle + 2 * K * r; t < mesh.first_triangle + 2 * K * (r + 1); ++t) visit(t);
     if (r == 0)
       for (index k = 0; k < K; ++k) visit(caps + 2 * k);
     if (r == slabs - 1)
       for (index k = 0; k < K; ++k) visit(caps + 2 * k + 1);
   }
-  return {c, n.normalized()};
+  return SurfacePoint<S>{c, n.normalized()};
 }
 
 /// Removes the inward part (against n) of point i's velocity relative to a surface moving at vs.
 template <class S>
-void stop_inward(Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& n, const Eigen::Matrix<S, 3, 1>& vs) {
+SINEW_HD void stop_inward(Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& n, const Eigen::Matrix<S, 3, 1>& vs) {
   const Eigen::Matrix<S, 3, 1> vi = v.get(i);
   const S vn = (vi - vs).dot(n);
   if (vn < 0) v.set(i, Eigen::Matrix<S, 3, 1>(vi - vn * n));
@@ -273,8 +375,8 @@ void stop_inward(Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& n, const Ei
 
 /// Moves point i to `target` and removes the inward part of its velocity relative to `vs`.
 template <class S>
-void place(Points<S> x, Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& target, const Eigen::Matrix<S, 3, 1>& n,
-           const Eigen::Matrix<S, 3, 1>& vs) {
+SINEW_HD void place(Points<S> x, Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& target,
+                    const Eigen::Matrix<S, 3, 1>& n, const Eigen::Matrix<S, 3, 1>& vs) {
   x.set(i, target);
   stop_inward(v, i, n, vs);
 }
@@ -282,23 +384,27 @@ void place(Points<S> x, Points<S> v, index i, const Eigen::Matrix<S, 3, 1>& targ
 /// A point inside one or more muscles moves to the nearest point of the surface of their
 /// union, `offset` beyond it: the nearest of each containing muscle's closest points that no
 /// other muscle contains (muscles may overlap, and a point pushed out of one must not land in
-/// another). Returns the muscle it left, or nullptr where it was in none.
-template <class S>
-const MeshView<S>* project_out_of_meshes(const std::vector<MeshView<S>>& meshes, S offset, Points<S> x, Points<S> v,
-                                         index i) {
+/// another). Returns the muscle it left, or nullptr where it was in none. Meshes: a
+/// std::vector of MeshView or a Span of FlatMesh.
+SINEW_HD_TEMPLATE
+template <class Meshes, class S>
+SINEW_HD const typename Meshes::value_type* project_out_of_meshes(const Meshes& meshes, S offset, Points<S> x,
+                                                                  Points<S> v, index i) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
+  using Mesh = typename Meshes::value_type;
   const vec3 p = x.get(i);
   // the best candidate outside every other muscle, else the best of all (no candidate: p is in
   // no muscle)
   struct Candidate {
     S depth = S(1e30);
     vec3 target, normal;
-    const MeshView<S>* owner = nullptr;
+    const Mesh* owner = nullptr;
   } free_best, any_best;
   for (const auto& mesh : meshes) {
     if (!inside(mesh, p)) continue;
     // the face normal, not (c - p) / depth, which has no direction for a point on the surface
-    const auto [c, n] = closest_on_mesh(mesh, p);
+    const auto cn = closest_on_mesh(mesh, p);
+    const vec3 c = cn.first, n = cn.second;
     const S depth = (c - p).norm();
     const vec3 out = c + n * offset;
     bool free = true;
@@ -313,22 +419,21 @@ const MeshView<S>* project_out_of_meshes(const std::vector<MeshView<S>>& meshes,
 }
 
 /// Moves point i out of the capsule to `clearance` (+ offset) from its axis; returns whether
-/// it moved.
-template <class S>
-bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Points<S> x, Points<S> v, index i) {
+/// it moved. Capsule: CapsuleView or FlatCapsule.
+SINEW_HD_TEMPLATE
+template <class Capsule, class S>
+SINEW_HD bool project_out_of_capsule(const Capsule& cap, S clearance, S offset, Points<S> x, Points<S> v, index i) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
-  const vec3 p = x.get(i);
+  const vec3 p = x.get(i), a = cap.end_a(), b = cap.end_b();
   // outside the capsule's box: outside the capsule
-  if (((p.array() < cap.a.array().min(cap.b.array()) - clearance) ||
-       (p.array() > cap.a.array().max(cap.b.array()) + clearance))
-          .any())
+  if (((p.array() < a.array().min(b.array()) - clearance) || (p.array() > a.array().max(b.array()) + clearance)).any())
     return false;
-  const vec3 c = geometry::closest_on_segment<S>(p, cap.a, cap.b);
+  const vec3 c = geometry::closest_on_segment<S>(p, a, b);
   const vec3 d = p - c;
   const S dist = d.norm();
   if (dist >= clearance) return false;
   // on the capsule's axis any direction normal to it is closest: take one
-  const vec3 n = dist > 0 ? vec3(d / dist) : vec3((cap.b - cap.a).unitOrthogonal());
+  const vec3 n = dist > 0 ? vec3(d / dist) : vec3((b - a).unitOrthogonal());
   const vec3 target = c + n * (clearance + offset);
   place(x, v, i, target, n, cap.pose->point_velocity(target));
   return true;
@@ -336,11 +441,12 @@ bool project_out_of_capsule(const CapsuleView<S>& cap, S clearance, S offset, Po
 
 /// A lower bound on the distance from p to every bone capsule (<= 0 where p may be in one): the
 /// distance to the capsule's axis less its radius.
-template <class S>
-S capsule_bound(const std::vector<CapsuleView<S>>& capsules, const Eigen::Matrix<S, 3, 1>& p) {
+SINEW_HD_TEMPLATE
+template <class Capsules, class S>
+SINEW_HD S capsule_bound(const Capsules& capsules, const Eigen::Matrix<S, 3, 1>& p) {
   S bound = S(1e30);
   for (const auto& c : capsules)
-    bound = std::min(bound, (p - geometry::closest_on_segment<S>(p, c.a, c.b)).norm() - c.radius);
+    bound = min_hd(bound, (p - geometry::closest_on_segment<S>(p, c.end_a(), c.end_b())).norm() - c.radius);
   return bound;
 }
 
@@ -348,24 +454,25 @@ S capsule_bound(const std::vector<CapsuleView<S>>& capsules, const Eigen::Matrix
 /// muscle: the least, over its slabs, of the larger of p's distances to the slab's box and to
 /// its capsule (both hold the slab); where that does not separate p from the muscle, the exact
 /// distance: 0 inside, else the distance to the closest point of the surface.
-template <class S>
-S distance_bound(const std::vector<MeshView<S>>& meshes, const Eigen::Matrix<S, 3, 1>& p) {
-  using vec3 = Eigen::Matrix<S, 3, 1>;
-  auto box = [&](const vec3& lo, const vec3& hi) { return (p.cwiseMax(lo).cwiseMin(hi) - p).norm(); };
+SINEW_HD_TEMPLATE
+template <class Meshes, class S>
+SINEW_HD S distance_bound(const Meshes& meshes, const Eigen::Matrix<S, 3, 1>& p) {
+  auto box = [&](const Eigen::Matrix<S, 3, 1>& lo, const Eigen::Matrix<S, 3, 1>& hi) {
+    return sqrt_hd(box_distance2<S>(p, lo, hi));
+  };
   S bound = S(1e30);
   for (const auto& mesh : meshes) {
-    if (box(mesh.lo, mesh.hi) >= bound) continue;
+    if (box(mesh.box_lo(), mesh.box_hi()) >= bound) continue;
     S b = S(1e30);
-    for (std::size_t r = 0; r < mesh.slabs.size(); ++r) {
-      const S in_box = box(mesh.slabs[r].first, mesh.slabs[r].second);
+    for (index r = 0; r < mesh.slab_count(); ++r) {
+      const S in_box = box(mesh.slab_lo(r), mesh.slab_hi(r));
       if (in_box >= b) continue;
-      const auto ri = static_cast<index>(r);
-      const S in_capsule = (p - geometry::closest_on_segment<S>(p, mesh.axis.get(ri), mesh.axis.get(ri + 1))).norm() -
-                           std::sqrt(mesh.slab_radius2[r]);
-      b = std::min(b, std::max(in_box, in_capsule));
+      const S in_capsule = (p - geometry::closest_on_segment<S>(p, mesh.axis.get(r), mesh.axis.get(r + 1))).norm() -
+                           sqrt_hd(mesh.slab_r2(r));
+      b = min_hd(b, max_hd(in_box, in_capsule));
     }
     if (b <= S(0)) b = inside(mesh, p) ? S(0) : (closest_on_mesh(mesh, p).first - p).norm();
-    bound = std::min(bound, b);
+    bound = min_hd(bound, b);
   }
   return bound;
 }
@@ -375,33 +482,44 @@ S distance_bound(const std::vector<MeshView<S>>& meshes, const Eigen::Matrix<S, 
 /// muscle), at most four; where a muscle overlaps a bone and the point is caught between them,
 /// the last pass is out of the muscles. `outside(p)` may tell that p is surely in no muscle,
 /// which skips the muscle tests there. Returns the last muscle it left, or nullptr.
-template <class S, class Outside>
-const MeshView<S>* fat_out(const std::vector<MeshView<S>>& meshes, const std::vector<CapsuleView<S>>& capsules,
-                           S offset, Points<S> x, Points<S> v, index i, const Outside& outside) {
-  auto out_of_meshes = [&]() -> const MeshView<S>* {
+SINEW_HD_TEMPLATE
+template <class Meshes, class Capsules, class S, class Outside>
+SINEW_HD const typename Meshes::value_type* fat_out(const Meshes& meshes, const Capsules& capsules, S offset,
+                                                    Points<S> x, Points<S> v, index i, const Outside& outside) {
+  using Mesh = typename Meshes::value_type;
+  auto out_of_meshes = [&]() -> const Mesh* {
     return outside(x.get(i)) ? nullptr : project_out_of_meshes(meshes, offset, x, v, i);
   };
-  const MeshView<S>* owner = nullptr;
+  const Mesh* owner = nullptr;
   for (int pass = 0; pass < 4; ++pass) {
-    const MeshView<S>* left = out_of_meshes();
+    const Mesh* left = out_of_meshes();
     if (left != nullptr) owner = left;
     bool moved = left != nullptr;
     for (const auto& c : capsules) moved = project_out_of_capsule(c, c.radius, offset, x, v, i) || moved;
     if (!moved) return owner;
   }
   for (int pass = 0; pass < 4; ++pass) {
-    const MeshView<S>* left = out_of_meshes();
+    const Mesh* left = out_of_meshes();
     if (left == nullptr) break;
     owner = left;
   }
   return owner;
 }
 
+/// A point test that never tells a point is surely outside (every muscle tested).
+struct NeverOutside {
+  template <class V>
+  SINEW_HD bool operator()(const V&) const {
+    return false;
+  }
+};
+
 /// fat_out with every muscle tested.
-template <class S>
-const MeshView<S>* fat_out(const std::vector<MeshView<S>>& meshes, const std::vector<CapsuleView<S>>& capsules,
-                           S offset, Points<S> x, Points<S> v, index i) {
-  return fat_out(meshes, capsules, offset, x, v, i, [](const Eigen::Matrix<S, 3, 1>&) { return false; });
+SINEW_HD_TEMPLATE
+template <class Meshes, class Capsules, class S>
+SINEW_HD const typename Meshes::value_type* fat_out(const Meshes& meshes, const Capsules& capsules, S offset,
+                                                    Points<S> x, Points<S> v, index i) {
+  return fat_out(meshes, capsules, offset, x, v, i, NeverOutside{});
 }
 
 }  // namespace detail

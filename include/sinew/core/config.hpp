@@ -11,6 +11,15 @@
 #define SINEW_HD
 #endif
 
+/// Before a SINEW_HD function template whose arguments may be host-only types (a host visitor
+/// lambda, a MeshView over std::vector): nvcc then checks its calls only in the instantiations
+/// that run on the device, as CUDA's own libraries do (nv_exec_check_disable).
+#if defined(__CUDACC__)
+#define SINEW_HD_TEMPLATE _Pragma("nv_exec_check_disable")
+#else
+#define SINEW_HD_TEMPLATE
+#endif
+
 /// Forces a kernel's body inline into the execution policy's loop, so that the loop over elements
 /// vectorises (GCC does not inline a large body into an `omp simd` loop on its own).
 #if defined(__CUDACC__)

@@ -13,10 +13,13 @@ namespace sinew {
 /// A contiguous run of `size` values of type T at `data` (host or device memory).
 template <class T>
 struct Span {
+  using value_type = std::remove_const_t<T>;
   T* data = nullptr;
   index size = 0;
 
   SINEW_HD T& operator[](index i) const { return data[i]; }
+  SINEW_HD T* begin() const { return data; }
+  SINEW_HD T* end() const { return data + size; }
   template <class U = T, std::enable_if_t<!std::is_const_v<U>, int> = 0>
   SINEW_HD operator Span<const U>() const {
     return {data, size};

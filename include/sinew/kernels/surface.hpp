@@ -51,6 +51,7 @@ SINEW_HD inline Eigen::Matrix<S, 3, 1> axis_tangent(Points<const S> axis, index 
 
 /// Visits the frame (n, b) of each ring i = 0..n of the chain at axis point f: n starts as `nrm`
 /// made normal to the first tangent and is carried along the axis by parallel transport.
+SINEW_HD_TEMPLATE
 template <class S, class Visit>
 SINEW_HD void walk_frames(Points<const S> axis, index f, index n, Eigen::Matrix<S, 3, 1> nrm, Visit&& visit) {
   Eigen::Matrix<S, 3, 1> t = axis_tangent(axis, f, n, 0);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -15,10 +16,12 @@
 #include <utility>
 #include <vector>
 
+#include "sinew/collide/closest_point.hpp"
 #include "sinew/collide/none.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/exec/serial.hpp"
 #include "sinew/kernels/skeleton.hpp"
+#include "sinew/kernels/surface.hpp"
 #include "sinew/scene/scene.hpp"
 
 namespace sinew {
@@ -169,6 +172,118 @@ struct SkeletonEnergyTerms {
   }
 };
 
+/// Bone b's capsule for a collision rule, in its bone's frame.
+template <class S>
+struct CapsuleSpec {
+  index bone;
+  S a[3], b[3], radius;
+};
+
+/// The bones' capsules at the poses (FlatCapsule: their ends in world coordinates): one capsule per index.
+template <class S>
+struct CapsulesAt {
+  const CapsuleSpec<S>* specs;
+  const Pose<S>* poses;
+  FlatCapsule<S>* out;
+  SINEW_HD void operator()(index c) const {
+    using vec3 = Eigen::Matrix<S, 3, 1>;
+    const CapsuleSpec<S> sp = specs[c];
+    const vec3 a = poses[sp.bone].point(vec3(sp.a[0], sp.a[1], sp.a[2]));
+    const vec3 b = poses[sp.bone].point(vec3(sp.b[0], sp.b[1], sp.b[2]));
+    FlatCapsule<S>& o = out[c];
+    for (int k = 0; k < 3; ++k) o.a[k] = a(k), o.b[k] = b(k);
+    o.radius = sp.radius;
+    o.pose = poses + sp.bone;
+  }
+};
+
+/// ClosestPointProjection's first pass for one muscle tissue: muscle m's axis points out of the
+/// bones' capsules, then its surface again where one moved (as ClosestPointProjection::resolve).
+template <class S>
+struct AxisOutOfBones {
+  kernels::SurfaceModel<S> surface;
+  Span<const FlatCapsule<S>> capsules;
+  const S* clearance;  ///< per muscle: its rest radius
+  S offset;
+  Points<S> x, v;
+  const S* inv;
+  const Pose<S>* poses;
+  SINEW_HD void operator()(index m) const {
+    const kernels::SurfaceChain c = surface.chains[m];
+    if (axis_out_of_capsules(capsules, clearance[m], offset, x, v, inv, c.first, c.first + c.segments))
+      surface.update(m, Points<const S>(x), poses);
+  }
+};
+
+/// Each muscle's box (vertex_box): one mesh per index.
+template <class S>
+struct MeshBounds {
+  FlatMesh<S>* meshes;
+  SINEW_HD void operator()(index m) const {
+    FlatMesh<S>& mesh = meshes[m];
+    Eigen::Matrix<S, 3, 1> lo, hi;
+    vertex_box(mesh.vertices, mesh.first_vertex, mesh.last_vertex, lo, hi);
+    for (int k = 0; k < 3; ++k) mesh.lo[k] = lo(k), mesh.hi[k] = hi(k);
+  }
+};
+
+/// Each slab's box and squared radius (slab_bounds): one slab per index, slab j being slab
+/// local[j] of mesh mesh[j].
+template <class S>
+struct SlabBounds {
+  const FlatMesh<S>* meshes;
+  const index *mesh, *local;
+  SINEW_HD void operator()(index j) const {
+    const FlatMesh<S>& m = meshes[mesh[j]];
+    const index r = local[j];
+    Eigen::Matrix<S, 3, 1> lo, hi;
+    slab_bounds(m.vertices, m.first_vertex, m.ring_vertices, m.axis, r, lo, hi, m.slab_radius2[r]);
+    for (int k = 0; k < 3; ++k) m.slab_box[6 * r + k] = lo(k), m.slab_box[6 * r + 3 + k] = hi(k);
+  }
+};
+
+/// A point whose move the projection rule's skip watches (a muscle vertex or axis point, a
+/// capsule end): its coordinates' addresses.
+template <class S>
+struct WatchedPoint {
+  const S *x, *y, *z;
+};
+
+/// How far each watched point moved since `then` (fresh: none; `then` taken now): one point per index.
+template <class S>
+struct WatchedMoves {
+  const WatchedPoint<S>* points;
+  S *then, *moved;
+  bool fresh;
+  SINEW_HD void operator()(index j) const {
+    const WatchedPoint<S> p = points[j];
+    const Eigen::Matrix<S, 3, 1> now(*p.x, *p.y, *p.z);
+    if (fresh) {
+      then[3 * j] = now(0), then[3 * j + 1] = now(1), then[3 * j + 2] = now(2);
+      moved[j] = S(0);
+    } else {
+      moved[j] = (now - Eigen::Matrix<S, 3, 1>(then[3 * j], then[3 * j + 1], then[3 * j + 2])).norm();
+    }
+  }
+};
+
+/// The largest move of the first `muscles` watched points and of all n into drift[0] and drift[1]: one thread.
+template <class S>
+struct LargestMoves {
+  const S* moved;
+  index muscles, n;
+  S* drift;
+  SINEW_HD void operator()(index) const {
+    S d = S(0);
+    for (index j = 0; j < n; ++j) {
+      if (j == muscles) drift[0] = d;
+      d = max_hd(d, moved[j]);
+    }
+    if (muscles == n) drift[0] = d;
+    drift[1] = d;
+  }
+};
+
 }  // namespace detail
 
 /// A scene stepped on a device (Device: HostDevice, or CudaDevice from exec/cuda.hpp): the flat
@@ -180,15 +295,21 @@ struct SkeletonEnergyTerms {
 ///
 /// A host Scene of the same parts (`host()`) builds and checks the model, gives the initial state,
 /// and receives each download(): read positions, joint angles and energies from it, or record it.
-/// The tissues must list their arrays (`visit_arrays`: SpringMuscle, ShapeMatchingSkin). Collision
-/// rules do not run on a device yet: a DeviceScene steps without one (NoCollision).
-template <class Device, class Integrator, class... Tissues>
+/// The tissues must list their arrays (`visit_arrays`: SpringMuscle, ShapeMatchingSkin). The
+/// collision rule is NoCollision or ClosestPointProjection, whose passes run as kernels over the
+/// same functions as on the host (its muscle surfaces, boxes and distance bounds on the device).
+template <class Device, class Integrator, class Collision, class... Tissues>
 class DeviceScene {
  public:
   using scalar = typename detail::first_scalar<Tissues...>::type;
   using S = scalar;
+  /// The host scene that checks the parts and receives the downloads (it never steps).
   using host_scene = BasicScene<S, Integrator, NoCollision, Serial, Tissues...>;
   using vec3 = Eigen::Matrix<S, 3, 1>;
+
+  static_assert(std::is_same_v<Collision, NoCollision> || std::is_same_v<Collision, ClosestPointProjection>,
+                "sinew::DeviceScene: the collision rules that run on a device are NoCollision and "
+                "ClosestPointProjection");
 
   static_assert((detail::has_visit_arrays<Tissues>::value && ...),
                 "sinew::DeviceScene: a tissue does not list its arrays (visit_arrays), so they cannot be copied to "
@@ -198,9 +319,10 @@ class DeviceScene {
   /// Builds the host scene (which checks every input; InvalidInput), then copies its state,
   /// skeleton and tissues to the device.
   DeviceScene(Skeleton<S> skeleton, SceneOptions<S> options, Tissues... tissues, Integrator integrator = {},
-              Device device = {})
+              Collision collision = {}, Device device = {})
       : host_(std::move(skeleton), options, std::move(tissues)..., integrator),
         integrator_(integrator),
+        collision_(collision),
         device_(device) {
     const index n = host_.dof_count();
     StateView<S> s = host_.state();
@@ -221,8 +343,18 @@ class DeviceScene {
         static_cast<std::size_t>(kernels::skeleton_scratch_size(sk.bone_count(), sk.dof_count())), S(0)));
     skeleton_energy_ = Device::upload(std::vector<S>(3, S(0)));
     visit([&](const auto& t, std::size_t) { arrays_.emplace_back(t); });
+    // the poses of the state (the surfaces the host built on them are the device's copies)
+    current_poses_ = Device::upload(std::vector<S>(static_cast<std::size_t>(18 * sk.bone_count()), S(0)));
+    for_each(device_.policy, 1,
+             detail::SkeletonForward<S>{model(), Device::ptr(q_) + joint_offset(), Device::ptr(v_) + joint_offset(),
+                                        current_poses(), nullptr});
+    if constexpr (Collision::active) build_projection();
     bound_.reset(host_.energy(), host_.energy_scale());
   }
+
+  /// Its kernels hold addresses of its own arrays: it is neither copied nor moved.
+  DeviceScene(const DeviceScene&) = delete;
+  DeviceScene& operator=(const DeviceScene&) = delete;
 
   // --- the System concept (what the integrator drives; every pointer is device memory) ---
 
@@ -260,12 +392,27 @@ class DeviceScene {
   /// Advances the scene by one step of dt on the device. Throws Unstable (after downloading the
   /// state, which it then names) if the checked energy is not finite or rose beyond the bound.
   void step() {
-    integrator_.step(*this, device_.policy, time_, host_.options().dt,
-                     Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, host_.dof_count()});
-    time_ += host_.options().dt;
-    ++steps_;
     const SceneOptions<S>& o = host_.options();
-    if (o.check_interval > 0 && steps_ % o.check_interval == 0) check();
+    integrator_.step(*this, device_.policy, time_, o.dt,
+                     Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, host_.dof_count()});
+    // the poses and muscle surfaces follow the new state, then the collision rule (as Scene::step)
+    follow_state();
+    const bool checked = o.check_interval > 0 && (steps_ + 1) % o.check_interval == 0;
+    std::optional<SceneEnergy<S>> after;
+    if constexpr (Collision::active) {
+      // what the rule changes in the energy is work done on the scene, measured on the checked steps
+      if (checked) {
+        const S before = energy().total();
+        resolve();
+        after = energy();
+        bound_.constraint_work += after->total() - before;
+      } else {
+        resolve();
+      }
+    }
+    time_ += o.dt;
+    ++steps_;
+    if (checked) check(after ? *after : energy());
   }
   /// Steps until `duration` more seconds have passed (rounded to whole steps).
   void advance(S duration) {
@@ -295,12 +442,12 @@ class DeviceScene {
 
   // --- transfers ---
 
-  /// Copies the state, and the tissues' kernel-written arrays (rotations), into the host scene,
-  /// whose poses and muscle surfaces then follow it; returns that scene.
+  /// Copies the state and the tissues' kernel-written arrays (rotations, muscle surfaces) into the
+  /// host scene, whose bone poses then follow it; returns that scene.
   const host_scene& download() {
     const std::vector<S> q = Device::download(q_), v = Device::download(v_);
-    host_.load_state(q.data(), v.data(), time_, steps_);
     visit([&](const auto& t, std::size_t i) { arrays_[i].download_written(t); });
+    host_.load_state(q.data(), v.data(), time_, steps_, true);
     return host_;
   }
   /// The host scene as of the last download (construction before the first).
@@ -330,6 +477,8 @@ class DeviceScene {
             sk.joint_count(),     sk.bone_count(),     sk.dof_count()};
   }
   Pose<S>* poses() { return reinterpret_cast<Pose<S>*>(Device::ptr(poses_)); }
+  /// The poses at the end of the last step, which the surfaces and the collision rule read.
+  Pose<S>* current_poses() { return reinterpret_cast<Pose<S>*>(Device::ptr(current_poses_)); }
 
   /// Where the joint angles start in the flat state.
   index joint_offset() const { return offset_.back(); }
@@ -338,11 +487,173 @@ class DeviceScene {
     return points_in_blocks(base + offset_[i], (offset_[i + 1] - offset_[i]) / 3);
   }
 
-  /// The energy check of Scene (docs/model.md, "Instability") on the device's energy; a failure
+  /// The poses at the end of the step, and each muscle surface on its axis (Scene::follow_state).
+  void follow_state() {
+    const S* q = Device::ptr(q_);
+    const S* v = Device::ptr(v_);
+    for_each(device_.policy, 1,
+             detail::SkeletonForward<S>{model(), q + joint_offset(), v + joint_offset(), current_poses(), nullptr});
+    visit([&](const auto& t, std::size_t i) {
+      if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value)
+        if (const auto* surf = t.surface())
+          for_each(device_.policy, surf->muscle_count(),
+                   kernels::UpdateSurfaces<S>{surf->model(arrays_[i]), points(q, i), current_poses()});
+    });
+  }
+
+  /// ClosestPointProjection's device form: the meshes over the device's surfaces and state, their
+  /// slabs, the capsules, the watched points of the skip and the fat points' bounds.
+  void build_projection() {
+    const Skeleton<S>& sk = host_.skeleton();
+    std::vector<detail::CapsuleSpec<S>> specs;
+    for (index b = 0; b < sk.bone_count(); ++b) {
+      const BoneSpec<S>& bone = sk.bone(b);
+      if (bone.capsule_radius > 0)
+        specs.push_back({b,
+                         {bone.capsule_a(0), bone.capsule_a(1), bone.capsule_a(2)},
+                         {bone.capsule_b(0), bone.capsule_b(1), bone.capsule_b(2)},
+                         bone.capsule_radius});
+    }
+    capsule_specs_ = Device::upload(specs);
+    capsules_ = Device::upload(std::vector<detail::FlatCapsule<S>>(specs.size(), detail::FlatCapsule<S>{}));
+    capsule_count_ = static_cast<index>(specs.size());
+    // the meshes (their boxes follow each step), their slabs, and the muscles' clearances
+    index slabs = 0;
+    visit([&](const auto& t, std::size_t) {
+      if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value)
+        if (const auto* surf = t.surface())
+          for (index m = 0; m < surf->muscle_count(); ++m) slabs += surf->chain(m).segments;
+    });
+    slab_box_ = Device::upload(std::vector<S>(static_cast<std::size_t>(6 * slabs), S(0)));
+    slab_radius2_ = Device::upload(std::vector<S>(static_cast<std::size_t>(slabs), S(0)));
+    std::vector<detail::FlatMesh<S>> meshes;
+    std::vector<index> slab_mesh, slab_local;
+    std::vector<detail::WatchedPoint<S>> watched, capsule_ends;
+    S* const q = Device::ptr(q_);
+    S* const v = Device::ptr(v_);
+    visit([&](const auto& t, std::size_t i) {
+      if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
+        const auto* surf = t.surface();
+        if (surf == nullptr) return;
+        std::vector<S> clearance;
+        for (index m = 0; m < surf->muscle_count(); ++m) {
+          const index f = surf->chain(m).first, n = surf->chain(m).segments + 1;
+          const index first_slab = static_cast<index>(slab_mesh.size());
+          detail::FlatMesh<S> mesh{surf->vertices(arrays_[i]),
+                                   surf->triangle_data(arrays_[i]),
+                                   surf->first_triangle(m),
+                                   surf->first_triangle(m + 1),
+                                   {0, 0, 0},
+                                   {0, 0, 0},
+                                   points(static_cast<const S*>(q), i).sub(f, n),
+                                   points(static_cast<const S*>(v), i).sub(f, n),
+                                   Device::ptr(slab_box_) + 6 * first_slab,
+                                   Device::ptr(slab_radius2_) + first_slab,
+                                   n - 1,
+                                   surf->first_vertex(m),
+                                   surf->first_vertex(m + 1),
+                                   f,
+                                   surf->ring_vertices(m)};
+          for (index r = 0; r + 1 < n; ++r)
+            slab_mesh.push_back(static_cast<index>(meshes.size())), slab_local.push_back(r);
+          // watched as ClosestPointProjection::resolve visits them: the vertices, then the axis points
+          for (index k = mesh.first_vertex; k < mesh.last_vertex; ++k)
+            watched.push_back({mesh.vertices.x + k, mesh.vertices.y + k, mesh.vertices.z + k});
+          for (index k = 0; k < n; ++k) watched.push_back({mesh.axis.x + k, mesh.axis.y + k, mesh.axis.z + k});
+          meshes.push_back(mesh);
+          clearance.push_back(t.rest_radius(m));
+        }
+        clearance_.push_back(Device::upload(clearance));
+      }
+    });
+    mesh_count_ = static_cast<index>(meshes.size());
+    meshes_ = Device::upload(meshes);
+    slab_mesh_ = Device::upload(slab_mesh);
+    slab_local_ = Device::upload(slab_local);
+    slab_count_ = slabs;
+    watched_muscles_ = static_cast<index>(watched.size());
+    // each capsule's ends in the device's array (addresses, not read here)
+    const detail::FlatCapsule<S> probe{};
+    const auto* const base = reinterpret_cast<const char*>(&probe);
+    const std::size_t ends[2] = {std::size_t(reinterpret_cast<const char*>(probe.a) - base),
+                                 std::size_t(reinterpret_cast<const char*>(probe.b) - base)};
+    const auto* caps = reinterpret_cast<const char*>(Device::ptr(capsules_));
+    for (index c = 0; c < capsule_count_; ++c)
+      for (const std::size_t end : ends) {
+        const auto* e = reinterpret_cast<const S*>(caps + std::size_t(c) * sizeof(detail::FlatCapsule<S>) + end);
+        watched.push_back({e, e + 1, e + 2});
+      }
+    watched_count_ = static_cast<index>(watched.size());
+    watched_ = Device::upload(watched);
+    watched_then_ = Device::upload(std::vector<S>(static_cast<std::size_t>(3 * watched_count_), S(0)));
+    watched_moved_ = Device::upload(std::vector<S>(static_cast<std::size_t>(watched_count_), S(0)));
+    drift_ = Device::upload(std::vector<S>(2, S(0)));
+    // each fat point's bounds, and where they were taken (x, y, z blocks over all fat points)
+    fat_points_ = 0;
+    visit([&](const auto& t, std::size_t) {
+      if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) fat_points_ += t.point_count();
+    });
+    bound_at_ = Device::upload(std::vector<S>(static_cast<std::size_t>(5 * fat_points_), S(0)));
+  }
+
+  /// ClosestPointProjection::resolve on the device: the muscles' axes out of the bones, the meshes'
+  /// bounds, the skip's drift, then every fat point out of the muscles and bones.
+  void resolve() {
+    const S off = S(collision_.offset);
+    for_each(device_.policy, capsule_count_,
+             detail::CapsulesAt<S>{Device::ptr(capsule_specs_), current_poses(), Device::ptr(capsules_)});
+    const Span<const detail::FlatCapsule<S>> caps{Device::ptr(capsules_), capsule_count_};
+    std::size_t muscle_tissue = 0;
+    visit([&](const auto& t, std::size_t i) {
+      if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value)
+        if (const auto* surf = t.surface())
+          for_each(device_.policy, surf->muscle_count(),
+                   detail::AxisOutOfBones<S>{surf->model(arrays_[i]), caps, Device::ptr(clearance_[muscle_tissue++]),
+                                             off, points(Device::ptr(q_), i), points(Device::ptr(v_), i),
+                                             arrays_[i](t.inverse_mass()), current_poses()});
+    });
+    for_each(device_.policy, mesh_count_, detail::MeshBounds<S>{Device::ptr(meshes_)});
+    for_each(device_.policy, slab_count_,
+             detail::SlabBounds<S>{Device::ptr(meshes_), Device::ptr(slab_mesh_), Device::ptr(slab_local_)});
+    const bool use = collision_.bound_steps > 0;
+    const bool fresh = !use || age_ < 0 || age_ >= collision_.bound_steps;
+    if (use) {
+      for_each(device_.policy, watched_count_,
+               detail::WatchedMoves<S>{Device::ptr(watched_), Device::ptr(watched_then_), Device::ptr(watched_moved_),
+                                       fresh});
+      for_each(
+          device_.policy, 1,
+          detail::LargestMoves<S>{Device::ptr(watched_moved_), watched_muscles_, watched_count_, Device::ptr(drift_)});
+      if (fresh) age_ = 0;
+      ++age_;
+    }
+    S* const bound = Device::ptr(bound_at_);
+    const Points<S> at = points_in_blocks(bound + 2 * fat_points_, fat_points_);
+    index first = 0;
+    visit([&](const auto& t, std::size_t i) {
+      if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
+        const index n = t.point_count();
+        for_each(
+            device_.policy, n,
+            detail::FatProjection<detail::FlatMesh<S>, detail::FlatCapsule<S>, S>{{Device::ptr(meshes_), mesh_count_},
+                                                                                  caps,
+                                                                                  off,
+                                                                                  points(Device::ptr(q_), i),
+                                                                                  points(Device::ptr(v_), i),
+                                                                                  arrays_[i](t.inverse_mass()),
+                                                                                  use ? bound + 2 * first : nullptr,
+                                                                                  use ? at.sub(first, n) : Points<S>{},
+                                                                                  use && fresh,
+                                                                                  Device::ptr(drift_)});
+        first += n;
+      }
+    });
+  }
+
+  /// The energy check of Scene (docs/model.md, "Instability") on the device's energy e; a failure
   /// downloads the state, so that the host scene names its element.
-  void check() {
+  void check(const SceneEnergy<S>& e) {
     const SceneOptions<S>& o = host_.options();
-    const SceneEnergy<S> e = energy();
     bool finite = detail::is_finite_hd(e.total());
     S excess = 0, bound = 0;
     if (finite) {
@@ -360,8 +671,9 @@ class DeviceScene {
 
   host_scene host_;
   Integrator integrator_;
+  Collision collision_;
   Device device_;
-  buffer<S> q_, v_, scratch_, poses_, tau_, work_, skeleton_energy_;
+  buffer<S> q_, v_, scratch_, poses_, current_poses_, tau_, work_, skeleton_energy_;
   buffer<kernels::JointData<S>> joints_;
   buffer<kernels::BoneData<S>> bones_;
   buffer<index> dof_joint_;
@@ -372,6 +684,17 @@ class DeviceScene {
   S time_ = 0;
   index steps_ = 0;
   detail::EnergyBound<S> bound_;
+  // ClosestPointProjection's device form (build_projection)
+  buffer<detail::CapsuleSpec<S>> capsule_specs_;
+  buffer<detail::FlatCapsule<S>> capsules_;
+  buffer<detail::FlatMesh<S>> meshes_;
+  buffer<S> slab_box_, slab_radius2_, watched_then_, watched_moved_, drift_;
+  buffer<S> bound_at_;  ///< per fat point 2 bounds, then where they were taken (3 blocks)
+  buffer<index> slab_mesh_, slab_local_;
+  buffer<detail::WatchedPoint<S>> watched_;
+  std::vector<buffer<S>> clearance_;  ///< per muscle tissue with a surface: each muscle's rest radius
+  index capsule_count_ = 0, mesh_count_ = 0, slab_count_ = 0, watched_muscles_ = 0, watched_count_ = 0, fat_points_ = 0;
+  int age_ = -1;  ///< steps since the fat points' bounds were taken; < 0: not yet
 };
 
 }  // namespace sinew

@@ -145,7 +145,7 @@ class BasicScene {
   static_assert(!runs_on_device_v<Exec>,
                 "sinew::Scene: the execution policy runs kernels on device memory (Cuda), and a Scene keeps its state, "
                 "tissues and skeleton in host memory: step it on the device with DeviceScene<CudaDevice, Integrator, "
-                "Tissues...> (sinew/scene/device_scene.hpp); see docs/concepts/execution.md");
+                "Collision, Tissues...> (sinew/scene/device_scene.hpp); see docs/concepts/execution.md");
   static_assert((is_tissue_v<Tissues> && ...),
                 "sinew::Scene: a tissue argument is not a Tissue model; see docs/concepts/tissue.md");
   static_assert((std::is_same_v<typename detail::scalar_of<Tissues>::type, S> && ...),
@@ -270,14 +270,18 @@ class BasicScene {
   }
 
   /// Replaces the state with n = dof_count() positions q and velocities v (a state stepped
-  /// elsewhere: DeviceScene's download), and the clock with `time` and `steps`; the bone poses and
-  /// derived geometry (muscle surfaces) follow it. The energy bound keeps its reference and work.
-  void load_state(const S* q, const S* v, S time, index steps) {
+  /// elsewhere: DeviceScene's download), and the clock with `time` and `steps`; the bone poses and,
+  /// unless `geometry_given` (the caller copied the tissues' derived arrays too), the derived
+  /// geometry (muscle surfaces) follow it. The energy bound keeps its reference and work.
+  void load_state(const S* q, const S* v, S time, index steps, bool geometry_given = false) {
     std::copy(q, q + n_, q_.begin());
     std::copy(v, v + n_, v_.begin());
     time_ = time;
     steps_ = steps;
-    follow_state();
+    if (geometry_given)
+      skeleton_.forward(joints_q(), joints_v(), current_poses_.data());
+    else
+      follow_state();
   }
 
   /// Steps until `duration` more seconds have passed (rounded to whole steps).

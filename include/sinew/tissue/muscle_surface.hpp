@@ -156,7 +156,7 @@ class MuscleSurface {
   template <class F>
   void visit_arrays(F&& f) const {
     f(chains_flat_, false), f(sections_, false), f(ring_rest_, false), f(n0_local_, false), f(triangles_, false);
-    for (const std::vector<S>* a : {&n0_free_, &t0_free_, &x_, &y_, &z_}) f(*a, true);
+    for (std::vector<S>* a : {&n0_free_, &t0_free_, &x_, &y_, &z_}) f(*a, true);
   }
   /// The vertices and triangles in the memory of `arrays` (the tissue's own, or a device mirror's).
   template <class Arrays>
@@ -229,11 +229,14 @@ class MuscleSurface {
   std::vector<ChainLayout> chains_;
   std::vector<SurfaceSpec<S>> specs_;
   std::vector<index> first_vertex_, first_triangle_;
-  std::vector<S> x_, y_, z_;
+  mutable std::vector<S> x_, y_, z_;  ///< the vertices (mutable: as n0_free_)
   std::vector<std::array<index, 3>> triangles_;
   // the kernel's arrays (kernels::SurfaceModel)
   std::vector<kernels::SurfaceChain> chains_flat_;
-  std::vector<S> sections_, ring_rest_, n0_local_, n0_free_, t0_free_;
+  std::vector<S> sections_, ring_rest_, n0_local_;
+  // what the update writes; mutable for a device copy's download into a const surface
+  // (DeviceArrays::download_written, through visit_arrays), as the skin's fit arrays are
+  mutable std::vector<S> n0_free_, t0_free_;
   std::vector<S> rest_volume_;
 };
 
