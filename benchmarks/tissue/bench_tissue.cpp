@@ -61,6 +61,31 @@ void BM_GridShapeMatching(benchmark::State& state) {
   shape_matching<T, true>(state);
 }
 
+/// The skin's energy (what a checked step computes, once or, with a collision rule, twice): each
+/// element's shape-matching energy in a pass, their sum, and the points' kinetic and gravitational
+/// energy, on the box lattice of shape_matching with the general kernels or the grid kernels, after
+/// one evaluation (the fit's rotations), ns per point.
+template <class T, bool Grid>
+void BM_SkinEnergy(benchmark::State& state) {
+  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0)), Grid));
+  if (skin.uses_grid() != Grid) state.SkipWithError("the lattice did not take the kernels asked for");
+  const sinew::index n = skin.point_count();
+  std::vector<T> q(3 * n), v(3 * n, 0), a(3 * n);
+  for (sinew::index i = 0; i < n; ++i) {
+    const auto p = skin.spec().points[i];
+    q[i] = T(1.1) * p.x(), q[n + i] = p.y() + T(0.1) * p.x(), q[2 * n + i] = p.z();
+  }
+  const sinew::OpenMP exec{0, int(state.range(1))};
+  const auto x = sinew::points_in_blocks<const T>(q.data(), n), vel = sinew::points_in_blocks<const T>(v.data(), n);
+  skin.accelerations(exec, T(0), x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, T(-9.81)});
+  T sink = 0;
+  for (auto _ : state) {
+    sink += skin.energy(exec, x, vel, {0, 0, T(-9.81)}).elastic;
+    benchmark::DoNotOptimize(sink);
+  }
+  sinew::bench::per_element(state, double(n));
+}
+
 /// The surface update of `chains` muscles of 16 segments and 12 vertices per ring, ns per vertex.
 void BM_SurfaceUpdate(benchmark::State& state) {
   const int chains = int(state.range(0));
@@ -99,6 +124,8 @@ BENCHMARK_TEMPLATE(BM_ShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1
 BENCHMARK_TEMPLATE(BM_ShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_SkinEnergy, double, false)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_SkinEnergy, double, true)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();
 SINEW_BENCH_STREAM_PROBE();
 BENCHMARK_MAIN();

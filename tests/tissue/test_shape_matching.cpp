@@ -186,6 +186,39 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   CHECK(turn <= 64 * std::numeric_limits<S>::epsilon());
   const auto eg = grid.energy(sinew::Serial{}, cx, cv, g), eh = general.energy(sinew::Serial{}, cx, cv, g);
   CHECK(eg.elastic == Approx(eh.elastic).epsilon(64 * std::numeric_limits<S>::epsilon()));
+  // each against the formula, in double from the rest points, the corners and each skin's
+  // rotations: E = sum_e k_e / 2 sum_l |c + R r_l - x_l|^2 / |E_l|. A kernel's residual d rounds
+  // by at most 16 eps X (X as above), so E by 16 eps X sum k_e |d| / |E_l| plus the sum's own
+  // rounding, 64 eps E
+  std::vector<int> count(std::size_t(n), 0);
+  for (const auto& el : spec.elements)
+    for (sinew::index p : el) ++count[std::size_t(p)];
+  auto direct = [&](const sinew::ShapeMatchingSkin<S>& skin) {
+    double e = 0, spread = 0;
+    for (std::size_t el = 0; el < spec.elements.size(); ++el) {
+      const auto& corners = spec.elements[el];
+      Eigen::Vector3d rest_c = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero();
+      for (sinew::index p : corners)
+        rest_c += spec.points[std::size_t(p)].template cast<double>(), c += x.get(p).template cast<double>();
+      rest_c /= 8, c /= 8;
+      const Eigen::Matrix3d R = skin.rotation(sinew::index(el)).template cast<double>().toRotationMatrix();
+      for (sinew::index p : corners) {
+        const Eigen::Vector3d d =
+            c + R * (spec.points[std::size_t(p)].template cast<double>() - rest_c) - x.get(p).template cast<double>();
+        const double w = double(spec.stiffness[el]) / count[std::size_t(p)];
+        e += 0.5 * w * d.squaredNorm(), spread += w * d.norm();
+      }
+    }
+    return std::pair<double, double>{e, spread};
+  };
+  const double eps = std::numeric_limits<S>::epsilon();
+  for (const auto* skin : {&grid, &general}) {
+    const auto [e, spread] = direct(*skin);
+    const double got = (skin == &grid ? eg : eh).elastic;
+    INFO((skin == &grid ? "grid" : "general") << " kernels: energy " << got << ", by the formula " << e);
+    CHECK(e > 0);
+    CHECK(std::abs(got - e) <= 16 * eps * double(X) * spread + 64 * eps * e);
+  }
 }
 
 TEST_CASE("ShapeMatchingSkin: the grid kernels take box lattices only", "[tissue][skin]") {

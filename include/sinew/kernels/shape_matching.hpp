@@ -140,6 +140,45 @@ struct ElementFit : ElementFitArgs<S> {
   }
 };
 
+/// Each element's shape-matching energy at the points x, with its last fitted rotation q:
+/// \f$ E_e = \tfrac12 k_e \sum_l s_{p_l} |c + R r_l - x_{p_l}|^2 \f$ (c the corners' centroid,
+/// s_p = 1 / |E_p| each point's share), into out[e]: a pass over elements laid out as ElementFit's
+/// (slot-major), which vectorises as the fit does; the skin's energy sums the values.
+template <class S>
+struct ElementEnergyTerms {
+  const S *x, *y, *z;
+  index elements;
+  const index* verts;
+  const S *rx, *ry, *rz;
+  const S *share, *k;
+  const S *qw, *qx, *qy, *qz;
+  S* out;
+  SINEW_HD SINEW_INLINE void operator()(index e) const {
+    constexpr int L = element_vertices;
+    S sx = 0, sy = 0, sz = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index p = verts[l * elements + e];
+      sx += x[p], sy += y[p], sz += z[p];
+    }
+    const S inv = S(1) / S(L);
+    sx *= inv, sy *= inv, sz *= inv;
+    S R[9];
+    quaternion_matrix(qw[e], qx[e], qy[e], qz[e], R);
+    S sum = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index s = l * elements + e, p = verts[s];
+      const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
+      const S dx = sx + (R[0] * r0 + R[1] * r1 + R[2] * r2) - x[p];
+      const S dy = sy + (R[3] * r0 + R[4] * r1 + R[5] * r2) - y[p];
+      const S dz = sz + (R[6] * r0 + R[7] * r1 + R[8] * r2) - z[p];
+      sum += share[p] * (dx * dx + dy * dy + dz * dz);
+    }
+    out[e] = S(0.5) * k[e] * sum;
+  }
+};
+
 /// Accelerations of the skin's points: each point gathers the pulls that ElementFit stored for
 /// its slots (a padded slot-major list, so no two threads write one point):
 /// \f[ f_i = \frac{1}{|E_i|}\sum_{e \ni i} \left[k_e\,(c_e + R_e r_{e,i} - x_i) - d_e\,(v_i - \bar v_e)\right]
@@ -275,6 +314,43 @@ struct GridFit : GridFitArgs<S> {
     f.goal[9 * n + c] = ke * sx + de * ux;
     f.goal[10 * n + c] = ke * sy + de * uy;
     f.goal[11 * n + c] = ke * sz + de * uz;
+  }
+};
+
+/// ElementEnergyTerms for a box lattice: the cell whose first corner is p (p in
+/// [0, grid_fit_count), GridFit's threads) writes its energy into out[p], a cell with k = 0 (no
+/// cell) zero, from the fit's rotation in q and the common rest offsets.
+template <class S>
+struct GridEnergyTerms {
+  const S *x, *y, *z, *vx, *vy, *vz;  ///< vx, vy, vz unused (grid_common fills them)
+  index nx, nxy, cells;
+  S rx[element_vertices], ry[element_vertices], rz[element_vertices];
+  const S *k, *q, *share;
+  S* out;
+  SINEW_HD SINEW_INLINE void operator()(index p) const {
+    constexpr int L = element_vertices;
+    const index c = p + nxy + nx + 1;
+    S sx = 0, sy = 0, sz = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index i = p + grid_offset(l, nx, nxy);
+      sx += x[i], sy += y[i], sz += z[i];
+    }
+    const S inv = S(1) / S(L);
+    sx *= inv, sy *= inv, sz *= inv;
+    S R[9];
+    quaternion_matrix(q[c], q[cells + c], q[2 * cells + c], q[3 * cells + c], R);
+    S sum = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index i = p + grid_offset(l, nx, nxy);
+      const S r0 = rx[l], r1 = ry[l], r2 = rz[l];
+      const S dx = sx + (R[0] * r0 + R[1] * r1 + R[2] * r2) - x[i];
+      const S dy = sy + (R[3] * r0 + R[4] * r1 + R[5] * r2) - y[i];
+      const S dz = sz + (R[6] * r0 + R[7] * r1 + R[8] * r2) - z[i];
+      sum += share[i] * (dx * dx + dy * dy + dz * dz);
+    }
+    out[p] = S(0.5) * k[c] * sum;
   }
 };
 

@@ -137,6 +137,7 @@ class ShapeMatchingSkin {
     inv_mass_.resize(static_cast<std::size_t>(np));
     for (index i = 0; i < np; ++i) inv_mass_[i] = S(1) / spec_.mass[i];
     if (!spec_.grid_kernels || !set_up_grid()) set_up_general();
+    element_energy_.assign(static_cast<std::size_t>(std::max(element_count(), grid_fit_count())), S(0));
   }
 
   index point_count() const { return static_cast<index>(spec_.points.size()); }
@@ -315,9 +316,23 @@ class ShapeMatchingSkin {
     require_memory<Exec, Arrays>();
     TissueEnergy<S> e = reduce(exec, point_count(), TissueEnergy<S>{},
                                PointEnergy{x, v, arrays(spec_.mass), arrays(inv_mass_), g(0), g(1), g(2)});
-    e.elastic = reduce(exec, element_count(), S(0),
-                       ElementEnergy{x, arrays(spec_.elements), arrays(share_), arrays(spec_.stiffness),
-                                     rotations(arrays), rest_offsets(arrays)});
+    // each element's energy in a pass over the fit's layout (which vectorises as the fit does),
+    // then their sum in the reduction's blocks
+    S* const terms = arrays(element_energy_);
+    index n = element_count();
+    if (uses_grid()) {
+      kernels::GridEnergyTerms<S> k;
+      grid_common(k, x, v);
+      k.k = arrays(grid_k_), k.q = arrays(grid_q_), k.share = arrays(share_), k.out = terms;
+      n = grid_fit_count();
+      for_each(exec, n, k);
+    } else {
+      for_each(exec, n,
+               kernels::ElementEnergyTerms<S>{x.x, x.y, x.z, n, arrays(verts_), arrays(rx_), arrays(ry_), arrays(rz_),
+                                              arrays(share_), arrays(spec_.stiffness), arrays(qw_), arrays(qx_),
+                                              arrays(qy_), arrays(qz_), terms});
+    }
+    e.elastic = reduce(exec, n, S(0), StoredTerm{terms});
     return e;
   }
 
@@ -330,7 +345,8 @@ class ShapeMatchingSkin {
                                     &share_, &inv_mass_, &grid_k_, &grid_d_})
       f(*a, false);
     f(spec_.elements, false), f(verts_, false), f(slot_, false);
-    for (std::vector<S>* a : {&qw_, &qx_, &qy_, &qz_, &cx_, &cy_, &cz_, &px_, &py_, &pz_, &grid_q_, &grid_goal_})
+    for (std::vector<S>* a :
+         {&qw_, &qx_, &qy_, &qz_, &cx_, &cy_, &cz_, &px_, &py_, &pz_, &grid_q_, &grid_goal_, &element_energy_})
       f(*a, true);
     attached_.visit_arrays(f);
   }
@@ -380,7 +396,8 @@ class ShapeMatchingSkin {
   /// Rotation of element e from the last evaluation.
   Eigen::Quaternion<S> rotation(index e) const { return rotations().get(e); }
 
-  // the energy's reduction terms and what they read (public: a GPU kernel's argument types must be)
+  // the rest offsets and rotations as the kernels keep them, and the energy's reduction terms (public: a GPU
+  // kernel's argument types must be)
   /// Element el's rest offset of corner l: its own (general kernels) or the lattice's (grid kernels, a copy held here).
   struct RestOffsets {
     const S *x, *y, *z;
@@ -436,23 +453,10 @@ class ShapeMatchingSkin {
       return t;
     }
   };
-  /// Element el's shape-matching energy \f$ \tfrac12 k_e \sum_l |c + R r_l - x_l|^2 / |E_l| \f$, a reduction's term.
-  struct ElementEnergy {
-    Points<const S> x;
-    const std::array<index, 8>* corners;
-    const S *share, *k;
-    RotationStore q;
-    RestOffsets r;
-    SINEW_HD S operator()(index el) const {
-      const std::array<index, 8>& p = corners[el];
-      vec3 c = vec3::Zero();
-      for (int l = 0; l < nv; ++l) c += x.get(p[l]);
-      c /= S(nv);
-      const Eigen::Matrix<S, 3, 3> R = q.get(el).toRotationMatrix();
-      S sum = 0;
-      for (int l = 0; l < nv; ++l) sum += share[p[l]] * (c + R * r.get(el, l) - x.get(p[l])).squaredNorm();
-      return S(0.5) * k[el] * sum;
-    }
+  /// A stored value, a reduction's term.
+  struct StoredTerm {
+    const S* value;
+    SINEW_HD S operator()(index i) const { return value[i]; }
   };
 
  private:
@@ -587,6 +591,7 @@ class ShapeMatchingSkin {
   S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
   std::vector<S> grid_k_, grid_d_;
   mutable std::vector<S> grid_q_, grid_goal_;
+  mutable std::vector<S> element_energy_;  ///< each element's energy, written by energy()'s pass
 };
 
 }  // namespace sinew
