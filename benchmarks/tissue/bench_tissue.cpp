@@ -19,22 +19,43 @@ sinew::SkinSpec<T> box(int n, bool grid) {
   return s;
 }
 
+/// The box lattice of n = range(0) points a side with the kernels asked for, its points stretched by
+/// 1.1 along x and sheared, at rest, under an OpenMP policy of range(1) threads.
+template <class T, bool Grid>
+struct StretchedBox {
+  sinew::ShapeMatchingSkin<T> skin;
+  sinew::index n;
+  std::vector<T> q, v, a;
+  sinew::OpenMP exec;
+  explicit StretchedBox(benchmark::State& state)
+      : skin(box<T>(int(state.range(0)), Grid)),
+        n(skin.point_count()),
+        q(3 * n),
+        v(3 * n, 0),
+        a(3 * n),
+        exec{0, int(state.range(1))} {
+    if (skin.uses_grid() != Grid) state.SkipWithError("the lattice did not take the kernels asked for");
+    for (sinew::index i = 0; i < n; ++i) {
+      const auto p = skin.spec().points[i];
+      q[i] = T(1.1) * p.x(), q[n + i] = p.y() + T(0.1) * p.x(), q[2 * n + i] = p.z();
+    }
+  }
+  sinew::Points<const T> x() const { return sinew::points_in_blocks<const T>(q.data(), n); }
+  sinew::Points<const T> vel() const { return sinew::points_in_blocks<const T>(v.data(), n); }
+  void evaluate() {
+    skin.accelerations(exec, T(0), x(), vel(), sinew::points_in_blocks(a.data(), n), {0, 0, T(-9.81)});
+  }
+};
+
 /// One shape-matching evaluation (fit every element, gather every point), ns per point: the
 /// general kernels (per-slot indices and rest offsets) or the grid kernels.
 template <class T, bool Grid>
 void shape_matching(benchmark::State& state) {
-  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0)), Grid));
-  if (skin.uses_grid() != Grid) state.SkipWithError("the lattice did not take the kernels asked for");
-  const sinew::index n = skin.point_count();
-  std::vector<T> q(3 * n), v(3 * n, 0), a(3 * n);
-  for (sinew::index i = 0; i < n; ++i) {
-    const auto p = skin.spec().points[i];
-    q[i] = T(1.1) * p.x(), q[n + i] = p.y() + T(0.1) * p.x(), q[2 * n + i] = p.z();
-  }
-  const sinew::OpenMP exec{0, int(state.range(1))};
-  const auto x = sinew::points_in_blocks<const T>(q.data(), n), vel = sinew::points_in_blocks<const T>(v.data(), n);
+  StretchedBox<T, Grid> b(state);
+  const sinew::ShapeMatchingSkin<T>& skin = b.skin;
+  const sinew::index n = b.n;
   for (auto _ : state) {
-    skin.accelerations(exec, T(0), x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, T(-9.81)});
+    b.evaluate();
     benchmark::ClobberMemory();
   }
   sinew::bench::per_element(state, double(n));
@@ -67,20 +88,12 @@ void BM_GridShapeMatching(benchmark::State& state) {
 /// one evaluation (the fit's rotations), ns per point.
 template <class T, bool Grid>
 void BM_SkinEnergy(benchmark::State& state) {
-  const sinew::ShapeMatchingSkin<T> skin(box<T>(int(state.range(0)), Grid));
-  if (skin.uses_grid() != Grid) state.SkipWithError("the lattice did not take the kernels asked for");
-  const sinew::index n = skin.point_count();
-  std::vector<T> q(3 * n), v(3 * n, 0), a(3 * n);
-  for (sinew::index i = 0; i < n; ++i) {
-    const auto p = skin.spec().points[i];
-    q[i] = T(1.1) * p.x(), q[n + i] = p.y() + T(0.1) * p.x(), q[2 * n + i] = p.z();
-  }
-  const sinew::OpenMP exec{0, int(state.range(1))};
-  const auto x = sinew::points_in_blocks<const T>(q.data(), n), vel = sinew::points_in_blocks<const T>(v.data(), n);
-  skin.accelerations(exec, T(0), x, vel, sinew::points_in_blocks(a.data(), n), {0, 0, T(-9.81)});
+  StretchedBox<T, Grid> b(state);
+  const sinew::index n = b.n;
+  b.evaluate();
   T sink = 0;
   for (auto _ : state) {
-    sink += skin.energy(exec, x, vel, {0, 0, T(-9.81)}).elastic;
+    sink += b.skin.energy(b.exec, b.x(), b.vel(), {0, 0, T(-9.81)}).elastic;
     benchmark::DoNotOptimize(sink);
   }
   sinew::bench::per_element(state, double(n));

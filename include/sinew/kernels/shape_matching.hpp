@@ -140,6 +140,38 @@ struct ElementFit : ElementFitArgs<S> {
   }
 };
 
+/// An element's shape-matching energy \f$ \tfrac12 k \sum_l s_{p_l} |c + R r_l - x_{p_l}|^2 \f$ (c the
+/// centroid of its corners, R the matrix of the rotation (w, qi, qj, qk), s_p = 1 / |E_p|): corner
+/// l is point point(l), its rest offset (rx, ry, rz)[slot(l)]. ElementEnergyTerms and
+/// GridEnergyTerms differ only in where the corners and offsets are.
+template <class S, class Slot, class Point>
+SINEW_HD SINEW_INLINE S element_energy(const Slot& slot, const Point& point, const S* x, const S* y, const S* z,
+                                       const S* rx, const S* ry, const S* rz, const S* share, S w, S qi, S qj, S qk,
+                                       S k) {
+  constexpr int L = element_vertices;
+  S sx = 0, sy = 0, sz = 0;
+  SINEW_UNROLL
+  for (int l = 0; l < L; ++l) {
+    const index p = point(l);
+    sx += x[p], sy += y[p], sz += z[p];
+  }
+  const S inv = S(1) / S(L);
+  sx *= inv, sy *= inv, sz *= inv;
+  S R[9];
+  quaternion_matrix(w, qi, qj, qk, R);
+  S sum = 0;
+  SINEW_UNROLL
+  for (int l = 0; l < L; ++l) {
+    const index s = slot(l), p = point(l);
+    const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
+    const S dx = sx + (R[0] * r0 + R[1] * r1 + R[2] * r2) - x[p];
+    const S dy = sy + (R[3] * r0 + R[4] * r1 + R[5] * r2) - y[p];
+    const S dz = sz + (R[6] * r0 + R[7] * r1 + R[8] * r2) - z[p];
+    sum += share[p] * (dx * dx + dy * dy + dz * dz);
+  }
+  return S(0.5) * k * sum;
+}
+
 /// Each element's shape-matching energy at the points x, with its last fitted rotation q:
 /// \f$ E_e = \tfrac12 k_e \sum_l s_{p_l} |c + R r_l - x_{p_l}|^2 \f$ (c the corners' centroid,
 /// s_p = 1 / |E_p| each point's share), into out[e]: a pass over elements laid out as ElementFit's
@@ -154,28 +186,10 @@ struct ElementEnergyTerms {
   const S *qw, *qx, *qy, *qz;
   S* out;
   SINEW_HD SINEW_INLINE void operator()(index e) const {
-    constexpr int L = element_vertices;
-    S sx = 0, sy = 0, sz = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index p = verts[l * elements + e];
-      sx += x[p], sy += y[p], sz += z[p];
-    }
-    const S inv = S(1) / S(L);
-    sx *= inv, sy *= inv, sz *= inv;
-    S R[9];
-    quaternion_matrix(qw[e], qx[e], qy[e], qz[e], R);
-    S sum = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index s = l * elements + e, p = verts[s];
-      const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
-      const S dx = sx + (R[0] * r0 + R[1] * r1 + R[2] * r2) - x[p];
-      const S dy = sy + (R[3] * r0 + R[4] * r1 + R[5] * r2) - y[p];
-      const S dz = sz + (R[6] * r0 + R[7] * r1 + R[8] * r2) - z[p];
-      sum += share[p] * (dx * dx + dy * dy + dz * dz);
-    }
-    out[e] = S(0.5) * k[e] * sum;
+    const index* v = verts;
+    const index n = elements;
+    out[e] = element_energy([&](int l) { return l * n + e; }, [&](int l) { return v[l * n + e]; }, x, y, z, rx, ry, rz,
+                            share, qw[e], qx[e], qy[e], qz[e], k[e]);
   }
 };
 
@@ -328,29 +342,9 @@ struct GridEnergyTerms {
   const S *k, *q, *share;
   S* out;
   SINEW_HD SINEW_INLINE void operator()(index p) const {
-    constexpr int L = element_vertices;
-    const index c = p + nxy + nx + 1;
-    S sx = 0, sy = 0, sz = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index i = p + grid_offset(l, nx, nxy);
-      sx += x[i], sy += y[i], sz += z[i];
-    }
-    const S inv = S(1) / S(L);
-    sx *= inv, sy *= inv, sz *= inv;
-    S R[9];
-    quaternion_matrix(q[c], q[cells + c], q[2 * cells + c], q[3 * cells + c], R);
-    S sum = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index i = p + grid_offset(l, nx, nxy);
-      const S r0 = rx[l], r1 = ry[l], r2 = rz[l];
-      const S dx = sx + (R[0] * r0 + R[1] * r1 + R[2] * r2) - x[i];
-      const S dy = sy + (R[3] * r0 + R[4] * r1 + R[5] * r2) - y[i];
-      const S dz = sz + (R[6] * r0 + R[7] * r1 + R[8] * r2) - z[i];
-      sum += share[i] * (dx * dx + dy * dy + dz * dz);
-    }
-    out[p] = S(0.5) * k[c] * sum;
+    const index c = p + nxy + nx + 1, n = cells, row = nx, layer = nxy;
+    out[p] = element_energy([](int l) { return index(l); }, [&](int l) { return p + grid_offset(l, row, layer); }, x, y,
+                            z, rx, ry, rz, share, q[c], q[n + c], q[2 * n + c], q[3 * n + c], k[c]);
   }
 };
 
