@@ -399,17 +399,9 @@ class DeviceScene {
     follow_state();
     const bool checked = o.check_interval > 0 && (steps_ + 1) % o.check_interval == 0;
     std::optional<SceneEnergy<S>> after;
-    if constexpr (Collision::active) {
-      // what the rule changes in the energy is work done on the scene, measured on the checked steps
-      if (checked) {
-        const S before = energy().total();
-        resolve();
-        after = energy();
-        bound_.constraint_work += after->total() - before;
-      } else {
-        resolve();
-      }
-    }
+    if constexpr (Collision::active)
+      after = detail::resolve_measured(
+          checked, bound_, [&] { return energy(); }, [&] { resolve(); });
     time_ += o.dt;
     ++steps_;
     if (checked) check(after ? *after : energy());

@@ -85,6 +85,23 @@ struct EnergyBound {
   }
 };
 
+/// A collision rule's part of a step (Scene's and DeviceScene's): resolve() moves points, and what
+/// that changes in the energy is work done on the scene, measured on the checked steps (on the
+/// others it counts towards the tolerance); returns the energy after it where the step is checked.
+template <class S, class Energy, class Resolve>
+std::optional<SceneEnergy<S>> resolve_measured(bool checked, EnergyBound<S>& bound, const Energy& energy,
+                                               const Resolve& resolve) {
+  if (!checked) {
+    resolve();
+    return std::nullopt;
+  }
+  const S before = energy().total();
+  resolve();
+  const SceneEnergy<S> after = energy();
+  bound.constraint_work += after.total() - before;
+  return after;
+}
+
 template <class T, class = void>
 struct scalar_of {
   using type = double;  // not a tissue: the scene's static_assert names the problem
@@ -252,18 +269,9 @@ class BasicScene {
     if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) follow_state();
     const bool checked = options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0;
     std::optional<SceneEnergy<S>> after;  // the energy after the rule, where the step is checked
-    if constexpr (Collision::active) {
-      // the rule moves points: what it changes in the energy is work done on the scene,
-      // measured on the checked steps (on the others it counts towards the tolerance)
-      if (checked) {
-        const S before = energy().total();
-        resolve_collisions();
-        after = energy();
-        bound_.constraint_work += after->total() - before;
-      } else {
-        resolve_collisions();
-      }
-    }
+    if constexpr (Collision::active)
+      after = detail::resolve_measured(
+          checked, bound_, [&] { return energy(); }, [&] { resolve_collisions(); });
     time_ += options_.dt;
     ++steps_;
     if (checked) check(after ? *after : energy());
