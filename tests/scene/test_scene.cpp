@@ -65,6 +65,41 @@ TEST_CASE("Scene: results are bitwise the same on Serial and on 1 and 2 OpenMP t
   CHECK(std::memcmp(serial.data(), two.data(), serial.size() * sizeof(S)) == 0);
 }
 
+TEST_CASE("DeviceArrays: uploading a tissue's parameters again keeps their device addresses", "[scene][exec]") {
+  // a collision rule's meshes and kernels built before hold these addresses: an activation's upload
+  // writes into the same memory, and a changed array arrives there
+  const auto model = sinew::model::knee_model_from_slices<S>(sinew::model::leg_phantom());
+  sinew::SpringMuscle<S> muscles = model.muscles;
+  sinew::Skeleton<S> sk = model.skeleton;
+  std::vector<sinew::Pose<S>> poses(std::size_t(sk.bone_count()));
+  std::vector<S> q(std::size_t(sk.dof_count()), 0), v = q;
+  sk.forward(q.data(), v.data(), poses.data());
+  muscles.bind(sk);
+  const sinew::index n = muscles.point_count();
+  std::vector<S> x(std::size_t(3 * n)), u(std::size_t(3 * n));
+  muscles.initial_state(poses.data(), sinew::points_in_blocks(x.data(), n), sinew::points_in_blocks(u.data(), n));
+  REQUIRE(muscles.surface() != nullptr);
+  sinew::DeviceArrays<sinew::HostDevice<>> arrays(muscles);
+  const sinew::Points<const S> none{};
+  const auto before = muscles.kernel(arrays, none, none, sinew::Points<S>{}, {0, 0, 0});
+  const auto* triangles = muscles.surface()->triangle_data(arrays);
+  const std::vector<S> rest_before(before.rest_eff, before.rest_eff + muscles.point_count());
+  muscles.set_activation(0, 0.7);
+  arrays.upload_parameters(muscles);
+  const auto after = muscles.kernel(arrays, none, none, sinew::Points<S>{}, {0, 0, 0});
+  CHECK(after.rest_eff == before.rest_eff);
+  CHECK(after.k == before.k);
+  CHECK(muscles.surface()->triangle_data(arrays) == triangles);
+  // the activated muscle's shorter effective rest lengths are there, as on the host
+  const auto host = muscles.kernel(none, none, sinew::Points<S>{}, {0, 0, 0});
+  sinew::index changed = 0;
+  for (sinew::index j = 0; j < muscles.point_count(); ++j) {
+    CHECK(after.rest_eff[j] == host.rest_eff[j]);
+    changed += after.rest_eff[j] != rest_before[std::size_t(j)];
+  }
+  CHECK(changed >= muscles.muscle(0).segments);
+}
+
 TEST_CASE("DeviceScene: on host memory, the knee's steps are bitwise the same on Serial and on 2 OpenMP threads",
           "[scene][exec]") {
   // the knee's whole model without a collision rule, every pass of 2 threads in parallel: each

@@ -147,6 +147,11 @@ struct CudaDevice {
   static buffer<T> upload(const std::vector<T>& host) {
     return buffer<T>(host);
   }
+  /// Into the buffer b of host.size() values, which keeps its address (InvalidInput for another size).
+  template <class T>
+  static void upload(buffer<T>& b, const std::vector<T>& host) {
+    b.upload(host);
+  }
   template <class T>
   static std::vector<T> download(const buffer<T>& b) {
     return b.download();

@@ -28,8 +28,9 @@ namespace sinew {
 
 /// Host memory as a DeviceScene's device, under the host policy Exec: the device path run on the
 /// CPU (the device checks of tests/cuda where no GPU is). A device offers `policy`, `buffer<T>`
-/// and static `upload`, `download` and `ptr` (docs/concepts/execution.md); CudaDevice
-/// (exec/cuda.hpp) is the GPU's.
+/// and static `upload` (into a new buffer, or into an existing one of the same size, which keeps
+/// its address), `download` and `ptr` (docs/concepts/execution.md); CudaDevice (exec/cuda.hpp) is
+/// the GPU's.
 template <class Exec = Serial>
 struct HostDevice {
   Exec policy;
@@ -38,6 +39,13 @@ struct HostDevice {
   template <class T>
   static buffer<T> upload(const std::vector<T>& host) {
     return host;
+  }
+  /// Into the buffer b of host.size() values, which keeps its address (InvalidInput for another size).
+  template <class T>
+  static void upload(buffer<T>& b, const std::vector<T>& host) {
+    detail::require(b.size() == host.size(), "HostDevice::upload: " + std::to_string(host.size()) +
+                                                 " values into a buffer of " + std::to_string(b.size()));
+    std::copy(host.begin(), host.end(), b.begin());
   }
   template <class T>
   static std::vector<T> download(const buffer<T>& b) {
@@ -73,13 +81,13 @@ class DeviceArrays {
   }
 
   /// Uploads again the arrays that no kernel writes (after the tissue's parameters changed on
-  /// the host: an activation), leaving the kernels' own (warm starts) as the device has them.
+  /// the host: an activation), into the same device memory (kernels built before, a collision
+  /// rule's meshes, keep their addresses), leaving the kernels' own (warm starts) as the device
+  /// has them. Throws InvalidInput if an array changed its size.
   template <class Tissue>
   void upload_parameters(const Tissue& tissue) {
     tissue.visit_arrays([&](auto& host, bool written) {
-      if (written) return;
-      Entry& e = entries_.at(&host);
-      e.device = e.upload(&host);
+      if (!written) entries_.at(&host).upload(&host);
     });
   }
   /// Copies the arrays that kernels write (the last fit's rotations) back into the tissue's vectors.
@@ -95,7 +103,7 @@ class DeviceArrays {
   struct Entry {
     std::shared_ptr<void> buffer;
     void* device = nullptr;
-    std::function<void*(const void*)> upload;  ///< returns the new copy's address
+    std::function<void(const void*)> upload;  ///< into the same device memory
     std::function<void(void*)> download;
   };
 
@@ -107,10 +115,7 @@ class DeviceArrays {
     Entry e;
     e.device = Device::ptr(*buffer);
     e.buffer = buffer;
-    e.upload = [buffer](const void* h) {
-      *buffer = Device::upload(*static_cast<const V*>(h));
-      return static_cast<void*>(Device::ptr(*buffer));
-    };
+    e.upload = [buffer](const void* h) { Device::upload(*buffer, *static_cast<const V*>(h)); };
     e.download = [buffer](void* h) {
       const std::vector<T> values = Device::download(*buffer);
       std::copy(values.begin(), values.end(), static_cast<V*>(h)->begin());
