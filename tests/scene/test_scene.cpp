@@ -83,7 +83,8 @@ TEST_CASE("DeviceArrays: uploading a tissue's parameters again keeps their devic
   const sinew::Points<const S> none{};
   const auto before = muscles.kernel(arrays, none, none, sinew::Points<S>{}, {0, 0, 0});
   const auto* triangles = muscles.surface()->triangle_data(arrays);
-  const std::vector<S> rest_before(before.rest_eff, before.rest_eff + muscles.point_count());
+  const auto springs = static_cast<sinew::index>(muscles.spring_stiffness().size());
+  const std::vector<S> rest_before(before.rest_eff, before.rest_eff + springs);
   muscles.set_activation(0, 0.7);
   arrays.upload_parameters(muscles);
   const auto after = muscles.kernel(arrays, none, none, sinew::Points<S>{}, {0, 0, 0});
@@ -93,7 +94,7 @@ TEST_CASE("DeviceArrays: uploading a tissue's parameters again keeps their devic
   // the activated muscle's shorter effective rest lengths are there, as on the host
   const auto host = muscles.kernel(none, none, sinew::Points<S>{}, {0, 0, 0});
   sinew::index changed = 0;
-  for (sinew::index j = 0; j < muscles.point_count(); ++j) {
+  for (sinew::index j = 0; j < springs; ++j) {
     CHECK(after.rest_eff[j] == host.rest_eff[j]);
     changed += after.rest_eff[j] != rest_before[std::size_t(j)];
   }
