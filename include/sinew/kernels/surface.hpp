@@ -49,6 +49,16 @@ SINEW_HD inline Eigen::Matrix<S, 3, 1> axis_tangent(Points<const S> axis, index 
   return (axis.get(f + b) - axis.get(f + a)).normalized();
 }
 
+/// The axis length that ring i (i = 0..n) of the chain of n segments at point f stands for: half
+/// of each neighbouring segment (the rest value at rest, the current one in volume_scale).
+template <class S>
+SINEW_HD inline S ring_length(Points<const S> axis, index f, index n, index i) {
+  S covered = S(0);
+  if (i > 0) covered += S(0.5) * (axis.get(f + i) - axis.get(f + i - 1)).norm();
+  if (i < n) covered += S(0.5) * (axis.get(f + i + 1) - axis.get(f + i)).norm();
+  return covered;
+}
+
 /// Visits the frame (n, b) of each ring i = 0..n of the chain at axis point f: n starts as `nrm`
 /// made normal to the first tangent and is carried along the axis by parallel transport.
 SINEW_HD_TEMPLATE
@@ -106,13 +116,8 @@ struct SurfaceModel {
     nrm.normalize();
     if (c.origin_bone < 0)
       for (int k = 0; k < 3; ++k) n0_free[3 * m + k] = nrm(k), t0_free[3 * m + k] = t(k);
-    // the axis length each ring covers: half of each neighbouring segment
-    auto segment = [&](index j) { return (axis.get(f + j + 1) - axis.get(f + j)).norm(); };
     walk_frames(axis, f, n, nrm, [&](index i, const vec3& ni, const vec3& b) {
-      S covered = S(0);
-      if (i > 0) covered += S(0.5) * segment(i - 1);
-      if (i < n) covered += S(0.5) * segment(i);
-      const S s = volume_scale(ring_rest[c.first_ring + i], covered);
+      const S s = volume_scale(ring_rest[c.first_ring + i], ring_length(axis, f, n, i));
       const vec3 centre = axis.get(f + i);
       for (index k = 0; k < K; ++k) {
         const index v = v0 + i * K + k;

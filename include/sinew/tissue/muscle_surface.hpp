@@ -93,13 +93,9 @@ class MuscleSurface {
     // rest lengths per ring, the reference normal of ring 0 in its bone's frame
     for (index m = 0; m < muscle_count(); ++m) {
       const index f = chain(m).first, n = chain(m).segments;
-      std::vector<S> seg(static_cast<std::size_t>(n));
-      for (index j = 0; j < n; ++j) seg[static_cast<std::size_t>(j)] = (axis.get(f + j + 1) - axis.get(f + j)).norm();
       chains_flat_.push_back(
           {f, n, chain(m).origin_bone, ring_vertices(m), first_vertex(m), static_cast<index>(ring_rest_.size())});
-      for (index i = 0; i <= n; ++i)
-        ring_rest_.push_back((i > 0 ? S(0.5) * seg[std::size_t(i - 1)] : S(0)) +
-                             (i < n ? S(0.5) * seg[std::size_t(i)] : S(0)));
+      for (index i = 0; i <= n; ++i) ring_rest_.push_back(kernels::ring_length(axis, f, n, i));
       const vec3 t0 = (axis.get(f + 1) - axis.get(f)).normalized();
       vec3 n0 = specs_[static_cast<std::size_t>(m)].reference;
       n0 -= t0 * t0.dot(n0);
