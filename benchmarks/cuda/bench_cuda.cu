@@ -184,17 +184,18 @@ struct DeviceLattice {
 
   template <class K>
   void grid_common(K& g) {
-    const S h = S(0.01);
     g.x = x.data(), g.y = y.data(), g.z = z.data(), g.vx = vx.data(), g.vy = vy.data(), g.vz = vz.data();
     g.nx = nx, g.nxy = nx * ny, g.cells = cells;
-    for (int c = 0; c < 8; ++c)
-      g.rx[c] = h * (S(sinew::kernels::grid_step_x(c)) - S(0.5)),
-      g.ry[c] = h * (S(sinew::kernels::grid_step_y(c)) - S(0.5)),
-      g.rz[c] = h * (S(sinew::kernels::grid_step_z(c)) - S(0.5));
   }
   sinew::kernels::GridFit<S, 3> grid_fit() {
     sinew::kernels::GridFit<S, 3> f;
     grid_common(f);
+    const S h = S(0.01);
+    for (int c = 0; c < 8; ++c)
+      f.rx[c] = h * (S(sinew::kernels::grid_step_x(c)) - S(0.5)),
+      f.ry[c] = h * (S(sinew::kernels::grid_step_y(c)) - S(0.5)),
+      f.rz[c] = h * (S(sinew::kernels::grid_step_z(c)) - S(0.5));
+    for (int j = 0; j < 9; ++j) f.edge[j] = j % 4 == 0 ? h : S(0);  // the cells' edges: h along x, y, z
     f.k = gk.data(), f.damping = gd.data(), f.q = gq.data(), f.goal = goal.data(), f.iterations = 3;
     return f;
   }

@@ -375,9 +375,9 @@ void compare_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, co
 /// The grid kernels of a box lattice's skin (GridFit with 3 rotation steps, then GridGoalAccel) at
 /// state (x, v), in a CPU loop and on the device, and the CPU loop against the general kernels
 /// (ElementFit, PointGoalAccel) on the same state and warm start. The grid kernels form the same
-/// sums as the general ones in another association (b + M r for k (c + R r) + d v-bar, the cells in
-/// offset order) and take the first cell's rest offsets, within 32 eps of the largest coordinate
-/// of every cell's: the same bound as compare_skin's, 128 eps s_i, holds for all three.
+/// sums as the general ones in another association (G less the W_a of the low axes for
+/// k (c + R r) + d v-bar, the cells in offset order) and take the first cell's rest offsets, within 32 eps of the
+/// largest coordinate of every cell's: the same bound as compare_skin's, 128 eps s_i, holds for all three.
 template <class Device, class S>
 void compare_grid_skin(const Device& dev, const sinew::ShapeMatchingSkin<S>& skin, const std::vector<S>& x,
                        const std::vector<S>& vel, const std::string& what) {

@@ -119,12 +119,16 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   using vec3 = Eigen::Matrix<S, 3, 1>;
   // a box away from the origin (rest offsets with rounding), every element's k and d its own,
   // masses unequal, two points attached; turned, stretched, noisy, moving. Its rest lattice is
-  // axis-aligned or turned (the grid takes any rest offsets that every cell shares).
+  // axis-aligned (GridFitAxial) or sheared and turned (GridFit: the grid takes any rest offsets
+  // that every cell shares, the cells' edges then along no axis).
   const bool turned = GENERATE(false, true);
   sinew::SkinSpec<S> spec =
       sinew::model::box_lattice<S>(7, 5, 4, S(0.01), 1, 0, S(0.002), vec3(S(0.3), S(-0.2), S(0.1)));
   if (turned) {
-    const Eigen::Matrix<S, 3, 3> Q = Eigen::AngleAxis<S>(S(0.4), vec3(3, -1, 2).normalized()).toRotationMatrix();
+    Eigen::Matrix<S, 3, 3> shear = Eigen::Matrix<S, 3, 3>::Identity();
+    shear(0, 1) = S(0.3), shear(1, 2) = S(-0.2);
+    const Eigen::Matrix<S, 3, 3> Q =
+        Eigen::AngleAxis<S>(S(0.4), vec3(3, -1, 2).normalized()).toRotationMatrix() * shear;
     for (auto& p : spec.points) p = Q * p;
   }
   for (std::size_t e = 0; e < spec.elements.size(); ++e)
@@ -135,6 +139,7 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   general_spec.grid_kernels = false;
   sinew::ShapeMatchingSkin<S> grid(spec), general(general_spec);
   REQUIRE(grid.uses_grid());
+  REQUIRE(grid.uses_axial_grid() == !turned);
   REQUIRE_FALSE(general.uses_grid());
   const sinew::index n = grid.point_count();
   std::vector<S> q(3 * n), v(3 * n), a_grid(3 * n), a_general(3 * n);

@@ -39,17 +39,18 @@ SINEW_HD SINEW_INLINE S rotation_step(const S (&a)[9], S& w, S& x, S& y, S& z) {
   const S nz = (r00 * a[3] - r10 * a[0]) + (r01 * a[4] - r11 * a[1]) + (r02 * a[5] - r12 * a[2]);
   const S dot = (r00 * a[0] + r10 * a[3] + r20 * a[6]) + (r01 * a[1] + r11 * a[4] + r21 * a[7]) +
                 (r02 * a[2] + r12 * a[5] + r22 * a[8]);
-  const S inv = S(1) / ((dot < 0 ? -dot : dot) + S(1e-9));
-  const S ox = nx * inv, oy = ny * inv, oz = nz * inv;
-  // q <- (1, omega / 2) q, normalised
-  const S hx = S(0.5) * ox, hy = S(0.5) * oy, hz = S(0.5) * oz;
-  const S nw = w - (hx * x + hy * y + hz * z);
-  const S qx = x + w * hx + (hy * z - hz * y);
-  const S qy = y + w * hy + (hz * x - hx * z);
-  const S qz = z + w * hz + (hx * y - hy * x);
+  const S d = (dot < 0 ? -dot : dot) + S(1e-9);
+  // q <- (1, omega / 2) q, normalised, with omega = n / d: the quaternion is formed as
+  // (d, n / 2) q, the same one times d > 0, which the normalisation takes out, so that the step
+  // divides once (the normalisation's), not twice
+  const S hx = S(0.5) * nx, hy = S(0.5) * ny, hz = S(0.5) * nz;
+  const S nw = d * w - (hx * x + hy * y + hz * z);
+  const S qx = d * x + w * hx + (hy * z - hz * y);
+  const S qy = d * y + w * hy + (hz * x - hx * z);
+  const S qz = d * z + w * hz + (hx * y - hy * x);
   const S s = S(1) / detail::sqrt_hd(nw * nw + qx * qx + qy * qy + qz * qz);
   w = nw * s, x = qx * s, y = qy * s, z = qz * s;
-  return detail::sqrt_hd(ox * ox + oy * oy + oz * oz);
+  return detail::sqrt_hd(nx * nx + ny * ny + nz * nz) / d;
 }
 
 /// Rotates the unit quaternion q towards the rotation R that maximises tr(R^T A), starting

@@ -270,9 +270,16 @@ SINEW_HD SINEW_INLINE constexpr int grid_mirror(int l) { return l ^ 6; }
 /// grid_offset(l), and the cell data live in a padded array in which the cell whose first corner
 /// is point p sits at p + nx * ny + nx + 1, so that point p's (up to) eight cells sit at
 /// p + grid_offset(l) for every l, with zero cells (k = d = 0) wherever a point has no cell.
-/// The cell data are what the gather needs: M = k R and b = k c + d v-bar, so that a point gathers
-/// \f[ \sum_{e \ni i} P_{e,i} = \sum_{e \ni i} \left( b_e + M_e\, r_{l(e, i)} \right), \f]
-/// the same sum as PointGoalAccel's (Mueller et al. 2005, Eq. 3, with the paper's per-element k).
+/// Every cell is the same parallelepiped, with edge vectors e_a (a = x, y, z), so
+/// r_l = sum_a (s_a(l) - 1/2) e_a with s_a(l) in {0, 1} corner l's steps. The pull on corner l,
+/// P_{e,l} = k_e (c_e + R_e r_l) + d_e v-bar_e, is then
+/// \f[ P_{e,l} = G_e - \sum_{a:\, s_a(l) = 0} W_{e,a},\quad W_{e,a} = k_e R_e e_a,\quad
+///     G_e = k_e c_e + d_e \bar v_e + \tfrac12 \textstyle\sum_a W_{e,a} \f]
+/// (G_e the pull on the corner with every step 1), the 12 numbers the fit stores per cell, and a
+/// point gathers
+/// \f[ \sum_{e \ni i} P_{e,i} = \sum_{e \ni i} G_e - \sum_a \sum_{e \ni i,\ i \text{ low in } a} W_{e,a}, \f]
+/// the same sum as PointGoalAccel's (Mueller et al. 2005, Eq. 3, with the paper's per-element k):
+/// 20 additions a component, and no multiplication.
 template <class S>
 struct GridFitArgs {
   const S* x;
@@ -287,10 +294,11 @@ struct GridFitArgs {
   S rx[element_vertices];  ///< rest offset of corner l from the cell's centroid, every cell's
   S ry[element_vertices];
   S rz[element_vertices];
+  S edge[9];         ///< the cells' edge vectors e_a, component j at edge[3 a + j]
   const S* k;        ///< per padded cell [N/m]; 0 where there is no cell
   const S* damping;  ///< per padded cell [N s/m]; 0 where there is no cell
   S* q;              ///< 4 planes: the rotation (w, x, y, z) per padded cell, warm start in, fit out
-  S* goal;           ///< 12 planes: k R (row-major), then k c + d v-bar, per padded cell
+  S* goal;           ///< 12 planes: G (x, y, z), then W_a (x, y, z) for a = x, y, z, per padded cell
   int iterations;
 };
 
@@ -301,35 +309,76 @@ struct GridFitArgs {
 /// ElementFit's sum_l (x_l - c) r_l^T because the offsets sum to zero (to rounding: their sum,
 /// about 8 eps |x|, times |c - x_0| < h is of the size of the positions' own rounding, eps |x|,
 /// times the 8 offsets of size h / 2); it saves the centroid's subtraction before the products.
-template <class S, int FixedIterations = 0>
+/// Axial: the edges lie along x, y and z (edge[1], edge[2], edge[3], edge[5], edge[6], edge[7]
+/// zero, as model::box_lattice's), so that W_a = (k |e_a|) R's column a, 9 products in place of 36.
+template <class S, int FixedIterations = 0, bool Axial = false>
 struct GridFit : GridFitArgs<S> {
   SINEW_HD SINEW_INLINE void operator()(index p) const {
     const GridFitArgs<S>& f = *this;
     constexpr int L = element_vertices;
     const index c = p + f.nxy + f.nx + 1;
-    S px[L], py[L], pz[L], ctr[3], u[3];
-    load_corners([&](int l) { return p + grid_offset(l, f.nx, f.nxy); }, f.x, f.y, f.z, f.vx, f.vy, f.vz, px, py, pz,
-                 ctr, u);
-    const S sx = ctr[0], sy = ctr[1], sz = ctr[2], ux = u[0], uy = u[1], uz = u[2];
     const S ke = f.k[c], de = f.damping[c], real = ke > 0 ? S(1) : S(0);
-    S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) add_moment(a, px[l] - px[0], py[l] - py[0], pz[l] - pz[0], f.rx[l], f.ry[l], f.rz[l]);
-    SINEW_UNROLL
-    for (int j = 0; j < 9; ++j) a[j] *= real;
+    S ctr[3], u[3], a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    if constexpr (Axial) {
+      // r_l = (s(l) - 1/2) |e| along each axis, so A's entry (i, j) is |e_j| (H_j - T / 2), with
+      // d_l = x_l - x_0, T = sum_l d_l and H_j = sum of d_l over the corners with s_j(l) = 1
+      const S* pos[3] = {f.x, f.y, f.z};
+      const S* vel[3] = {f.vx, f.vy, f.vz};
+      const S e[3] = {real * f.edge[0], real * f.edge[4], real * f.edge[8]};
+      SINEW_UNROLL
+      for (int i = 0; i < 3; ++i) {
+        const S x0 = pos[i][p];
+        S t = 0, h[3] = {0, 0, 0}, vs = vel[i][p];
+        SINEW_UNROLL
+        for (int l = 1; l < L; ++l) {
+          const index q = p + grid_offset(l, f.nx, f.nxy);
+          const S dl = pos[i][q] - x0;
+          t += dl, vs += vel[i][q];
+          if (grid_step_x(l)) h[0] += dl;
+          if (grid_step_y(l)) h[1] += dl;
+          if (grid_step_z(l)) h[2] += dl;
+        }
+        SINEW_UNROLL
+        for (int j = 0; j < 3; ++j) a[3 * i + j] = e[j] * (h[j] - S(0.5) * t);
+        ctr[i] = x0 + t * S(1.0 / L), u[i] = vs * S(1.0 / L);
+      }
+    } else {
+      S px[L], py[L], pz[L];
+      load_corners([&](int l) { return p + grid_offset(l, f.nx, f.nxy); }, f.x, f.y, f.z, f.vx, f.vy, f.vz, px, py, pz,
+                   ctr, u);
+      SINEW_UNROLL
+      for (int l = 0; l < L; ++l) add_moment(a, px[l] - px[0], py[l] - py[0], pz[l] - pz[0], f.rx[l], f.ry[l], f.rz[l]);
+      SINEW_UNROLL
+      for (int j = 0; j < 9; ++j) a[j] *= real;
+    }
+    const S sx = ctr[0], sy = ctr[1], sz = ctr[2], ux = u[0], uy = u[1], uz = u[2];
     const index n = f.cells;
     S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
     rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
     f.q[c] = w, f.q[n + c] = qi, f.q[2 * n + c] = qj, f.q[3 * n + c] = qk;
-    S R[9];
+    S R[9], ge[9];
     quaternion_matrix(w, qi, qj, qk, R);
     SINEW_UNROLL
-    for (int j = 0; j < 9; ++j) f.goal[j * n + c] = ke * R[j];
-    f.goal[9 * n + c] = ke * sx + de * ux;
-    f.goal[10 * n + c] = ke * sy + de * uy;
-    f.goal[11 * n + c] = ke * sz + de * uz;
+    for (int j = 0; j < 9; ++j) ge[j] = ke * f.edge[j];
+    S gsum[3] = {ke * sx + de * ux, ke * sy + de * uy, ke * sz + de * uz};
+    SINEW_UNROLL
+    for (int ax = 0; ax < 3; ++ax) {
+      SINEW_UNROLL
+      for (int j = 0; j < 3; ++j) {
+        // component j of W_a = k R e_a
+        const S wj = Axial ? R[3 * j + ax] * ge[4 * ax]
+                           : R[3 * j] * ge[3 * ax] + R[3 * j + 1] * ge[3 * ax + 1] + R[3 * j + 2] * ge[3 * ax + 2];
+        f.goal[(3 + 3 * ax + j) * n + c] = wj;
+        gsum[j] += S(0.5) * wj;
+      }
+    }
+    f.goal[c] = gsum[0], f.goal[n + c] = gsum[1], f.goal[2 * n + c] = gsum[2];
   }
 };
+
+/// GridFit for edges along x, y and z, with the signature of fit passes (a template of S and the iteration count).
+template <class S, int FixedIterations = 0>
+using GridFitAxial = GridFit<S, FixedIterations, true>;
 
 /// ElementEnergyTerms for a box lattice: the cell whose first corner is p (p in
 /// [0, grid_fit_count), GridFit's threads) writes its energy into out[p], a cell with k = 0 (no
@@ -348,8 +397,9 @@ struct GridEnergyTerms {
   }
 };
 
-/// The gather for a box lattice: point i sums b + M r over its cells, at i + grid_offset(l), in
-/// which it is corner grid_mirror(l), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
+/// The gather for a box lattice: point i sums G over its cells, at i + grid_offset(l), in which it
+/// is corner grid_mirror(l), less W_a of the cells in which it is the low corner along a (those
+/// with s_a(l) = 1), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
 template <class S>
 struct GridGoalAccelArgs {
   const S* x;
@@ -361,9 +411,6 @@ struct GridGoalAccelArgs {
   index nx;
   index nxy;
   index cells;
-  S rx[element_vertices];
-  S ry[element_vertices];
-  S rz[element_vertices];
   const S* goal;  ///< GridFit's 12 planes
   const S* k_sum;
   const S* d_sum;
@@ -384,11 +431,11 @@ struct GridGoalAccel : GridGoalAccelArgs<S> {
     SINEW_UNROLL
     for (int l = 0; l < element_vertices; ++l) {
       const index c = i + grid_offset(l, a.nx, a.nxy);
-      const int m = grid_mirror(l);
-      const S r0 = a.rx[m], r1 = a.ry[m], r2 = a.rz[m];
-      fx += a.goal[9 * n + c] + a.goal[c] * r0 + a.goal[n + c] * r1 + a.goal[2 * n + c] * r2;
-      fy += a.goal[10 * n + c] + a.goal[3 * n + c] * r0 + a.goal[4 * n + c] * r1 + a.goal[5 * n + c] * r2;
-      fz += a.goal[11 * n + c] + a.goal[6 * n + c] * r0 + a.goal[7 * n + c] * r1 + a.goal[8 * n + c] * r2;
+      const S* g = a.goal + c;
+      fx += g[0], fy += g[n], fz += g[2 * n];
+      if (grid_step_x(l)) fx -= g[3 * n], fy -= g[4 * n], fz -= g[5 * n];
+      if (grid_step_y(l)) fx -= g[6 * n], fy -= g[7 * n], fz -= g[8 * n];
+      if (grid_step_z(l)) fx -= g[9 * n], fy -= g[10 * n], fz -= g[11 * n];
     }
     store_goal_acceleration(a, i, fx, fy, fz);
   }

@@ -144,6 +144,8 @@ class ShapeMatchingSkin {
   index element_count() const { return static_cast<index>(spec_.elements.size()); }
   /// Whether accelerations() runs the grid kernels (a box lattice, SkinSpec::grid_kernels).
   bool uses_grid() const { return grid_cells_ > 0; }
+  /// The grid kernels, the cells' edges along x, y and z (kernels::GridFitAxial, the cheaper fit).
+  bool uses_axial_grid() const { return uses_grid() && grid_axial_; }
   const SkinSpec<S>& spec() const { return spec_; }
 
   /// Checks the attachments against the skeleton.
@@ -191,7 +193,10 @@ class ShapeMatchingSkin {
                      const vec3& g) const {
     require_memory<Exec, Arrays>();
     if (uses_grid()) {
-      fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
+      if (grid_axial_)
+        fit_pass<kernels::GridFitAxial>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
+      else
+        fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
       for_each(exec, point_count(), grid_goal_kernel(arrays, x, v, a, g));
       return;
     }
@@ -234,6 +239,8 @@ class ShapeMatchingSkin {
     require_kernels(true);
     kernels::GridFit<S> k;
     grid_common(k, x, v);
+    grid_rest_offsets(k);
+    for (int j = 0; j < 9; ++j) k.edge[j] = grid_edge_[j];
     k.k = arrays(grid_k_), k.damping = arrays(grid_d_), k.q = arrays(grid_q_), k.goal = arrays(grid_goal_);
     k.iterations = spec_.iterations;
     return k;
@@ -323,6 +330,7 @@ class ShapeMatchingSkin {
     if (uses_grid()) {
       kernels::GridEnergyTerms<S> k;
       grid_common(k, x, v);
+      grid_rest_offsets(k);
       k.k = arrays(grid_k_), k.q = arrays(grid_q_), k.share = arrays(share_), k.out = terms;
       n = grid_fit_count();
       for_each(exec, n, k);
@@ -503,11 +511,33 @@ class ShapeMatchingSkin {
         if (std::abs(rx_[k] - rx_[k0]) > tol || std::abs(ry_[k] - ry_[k0]) > tol || std::abs(rz_[k] - rz_[k0]) > tol)
           return false;
       }
+    // the cells' edges e_a = r_6 - r_(the corner one step lower along a): 7, 5, 2 (kernels::GridFit);
+    // every offset must be r_l = r_6 - (e_a summed over the axes a along which corner l is low)
+    const auto offset = [&](int l) {
+      const auto k0 = static_cast<std::size_t>(l * ne);
+      return vec3(rx_[k0], ry_[k0], rz_[k0]);
+    };
+    const int lower[3] = {7, 5, 2};
+    vec3 edge[3];
+    for (int a = 0; a < 3; ++a) edge[a] = offset(6) - offset(lower[a]);
+    for (int l = 0; l < nv; ++l) {
+      vec3 r = offset(6);
+      if (!kernels::grid_step_x(l)) r -= edge[0];
+      if (!kernels::grid_step_y(l)) r -= edge[1];
+      if (!kernels::grid_step_z(l)) r -= edge[2];
+      if ((r - offset(l)).cwiseAbs().maxCoeff() > tol) return false;
+    }
     grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = nxy * (nz + 2);
     for (int l = 0; l < nv; ++l) {
-      const auto k0 = static_cast<std::size_t>(l * ne);
-      grid_rx_[l] = rx_[k0], grid_ry_[l] = ry_[k0], grid_rz_[l] = rz_[k0];
+      const vec3 r = offset(l);
+      grid_rx_[l] = r.x(), grid_ry_[l] = r.y(), grid_rz_[l] = r.z();
     }
+    grid_axial_ = true;
+    for (int a = 0; a < 3; ++a)
+      for (int j = 0; j < 3; ++j) {
+        grid_edge_[3 * a + j] = edge[a](j);
+        if (j != a && edge[a](j) != 0) grid_axial_ = false;
+      }
     const auto cells = static_cast<std::size_t>(grid_cells_);
     grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0);
     grid_q_.assign(4 * cells, 0);
@@ -548,6 +578,10 @@ class ShapeMatchingSkin {
   void grid_common(K& k, Points<const S> x, Points<const S> v) const {
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.nx = grid_nx_, k.nxy = grid_nxy_, k.cells = grid_cells_;
+  }
+  /// The shared rest offsets, for the kernels that take them (the fit and the energy).
+  template <class K>
+  void grid_rest_offsets(K& k) const {
     for (int l = 0; l < nv; ++l) k.rx[l] = grid_rx_[l], k.ry[l] = grid_ry_[l], k.rz[l] = grid_rz_[l];
   }
 
@@ -585,10 +619,12 @@ class ShapeMatchingSkin {
   std::vector<S> inv_mass_, rest_volume_;
   BoneAttachments<S> attached_;
   // the grid kernels' data (uses_grid() only, which leaves the general arrays above empty): per
-  // padded cell k, d, the rotation (4 planes) and the goal data M = k R, b = k c + d v-bar (12
-  // planes); the shared rest offsets
+  // padded cell k, d, the rotation (4 planes) and the goal data G and W_a (12 planes,
+  // kernels::GridFit); the shared rest offsets and the cells' edges
   index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0;
   S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
+  S grid_edge_[9] = {};      ///< the cells' edge vectors (kernels::GridFitArgs::edge)
+  bool grid_axial_ = false;  ///< the edges lie along x, y and z (kernels::GridFitAxial)
   std::vector<S> grid_k_, grid_d_;
   mutable std::vector<S> grid_q_, grid_goal_;
   mutable std::vector<S> element_energy_;  ///< each element's energy, written by energy()'s pass
