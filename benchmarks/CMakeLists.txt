@@ -17,6 +17,12 @@ add_executable(stress scene/stress.cpp)
 target_link_libraries(stress PRIVATE sinew::sinew sinew_warnings benchmark::benchmark)
 target_compile_options(stress PRIVATE -O3 -march=native $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 
+# bench_bullet's sinew scene stepped a given number of times, for callgrind
+# (benchmarks/callgrind_skin.sh); it needs no Bullet
+add_executable(skin_steps peer/skin_steps.cpp)
+target_link_libraries(skin_steps PRIVATE sinew::sinew sinew_warnings)
+target_compile_options(skin_steps PRIVATE -O3 -march=${SINEW_BENCH_ARCH} $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
 # a peer side by side: Bullet's soft body on sinew's lattice, only where Debian's libbullet-dev
 # is installed (benchmarks/run.sh installs it)
 find_package(Bullet CONFIG QUIET)

@@ -26,36 +26,11 @@
 #include <sinew/sinew.hpp>
 
 #include "../support.hpp"
+#include "lattice.hpp"
 
 namespace {
 
-constexpr double h = 0.01, k_e = 1000, point_mass = 1e-3;
-
-/// The lattice: box_lattice with its bottom layer (z = 0) attached to the ground; `grid` false
-/// keeps ShapeMatchingSkin's general kernels for it (per-slot indices), true its grid kernels.
-template <class S>
-sinew::SkinSpec<S> lattice(int n, bool grid = true) {
-  sinew::SkinSpec<S> s = sinew::model::box_lattice<S>(n, n, n, S(h), S(k_e), S(0), S(point_mass));
-  s.grid_kernels = grid;
-  sinew::model::damping_from_ratio(s, S(0.1));
-  for (sinew::index i = 0; i < sinew::index(s.points.size()); ++i)
-    if (s.points[std::size_t(i)].z() == 0) s.attached.push_back({0, i});
-  s.iterations = 1;
-  return s;
-}
-
-template <class S>
-using SkinScene =
-    sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>>;
-
-template <class S>
-std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt, bool grid = true) {
-  sinew::SceneOptions<S> o;
-  o.dt = S(dt);
-  o.check_interval = 0;
-  sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
-  return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)));
-}
+using namespace sinew::bench::peer;
 
 /// Bullet's world with one soft body on the same lattice.
 struct BulletBody {

@@ -321,23 +321,27 @@ struct GridFit : GridFitArgs<S> {
     S ctr[3], u[3], a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     if constexpr (Axial) {
       // r_l = (s(l) - 1/2) |e| along each axis, so A's entry (i, j) is |e_j| (H_j - T / 2), with
-      // d_l = x_l - x_0, T = sum_l d_l and H_j = sum of d_l over the corners with s_j(l) = 1
+      // d_l = x_l - x_0, T = sum_l d_l and H_j the sum of d_l over the corners with s_j(l) = 1:
+      // H_x over corners 1, 2, 5, 6, H_y over 2, 3, 6, 7, H_z over 4, 5, 6, 7 (sharing their pairs)
+      static_assert(grid_step_x(1) && grid_step_x(2) && grid_step_x(5) && grid_step_x(6) && grid_step_y(2) &&
+                        grid_step_y(3) && grid_step_y(6) && grid_step_y(7) && grid_step_z(4) && grid_step_z(5) &&
+                        grid_step_z(6) && grid_step_z(7),
+                    "GridFit: the corner order of grid_step_x, _y, _z");
       const S* pos[3] = {f.x, f.y, f.z};
       const S* vel[3] = {f.vx, f.vy, f.vz};
       const S e[3] = {real * f.edge[0], real * f.edge[4], real * f.edge[8]};
       SINEW_UNROLL
       for (int i = 0; i < 3; ++i) {
         const S x0 = pos[i][p];
-        S t = 0, h[3] = {0, 0, 0}, vs = vel[i][p];
+        S d[L], vs = vel[i][p];
         SINEW_UNROLL
         for (int l = 1; l < L; ++l) {
           const index q = p + grid_offset(l, f.nx, f.nxy);
-          const S dl = pos[i][q] - x0;
-          t += dl, vs += vel[i][q];
-          if (grid_step_x(l)) h[0] += dl;
-          if (grid_step_y(l)) h[1] += dl;
-          if (grid_step_z(l)) h[2] += dl;
+          d[l] = pos[i][q] - x0, vs += vel[i][q];
         }
+        const S p15 = d[1] + d[5], p26 = d[2] + d[6], p37 = d[3] + d[7];
+        const S h[3] = {p15 + p26, p26 + p37, (d[4] + d[5]) + (d[6] + d[7])};
+        const S t = (p15 + p26) + (p37 + d[4]);
         SINEW_UNROLL
         for (int j = 0; j < 3; ++j) a[3 * i + j] = e[j] * (h[j] - S(0.5) * t);
         ctr[i] = x0 + t * S(1.0 / L), u[i] = vs * S(1.0 / L);
