@@ -113,6 +113,36 @@ TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tis
   CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(S)) == 0);
 }
 
+TEST_CASE("ShapeMatchingSkin: the grid kernels' blocks give the bits of one pass each", "[tissue][skin]") {
+  // 100 steps of a 12 x 10 x 8 lattice (960 points, 120 a layer) in blocks that split layers,
+  // rows and the last block unevenly, against one fit pass and one gather a step; 1 and 2 threads
+  using S = double;
+  const sinew::index block = GENERATE(1, 7, 120, 333, 959, 960);
+  const int threads = GENERATE(1, 2);
+  auto run = [threads](sinew::index points) {
+    sinew::SkinSpec<S> spec = box<S>(12, 10, 8, 0.01, 50, 0.05);
+    spec.grid_block_points = points;
+    sinew::ShapeMatchingSkin<S> skin(spec);
+    REQUIRE(skin.uses_axial_grid());
+    sinew::SceneOptions<S> o;
+    o.dt = 2e-4;
+    sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
+        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads, 0});
+    auto s = scene.state();
+    for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= 1.0 + 0.1 * std::sin(double(i));
+    for (int k = 0; k < 100; ++k) scene.step();
+    std::vector<S> qv(s.q, s.q + scene.dof_count());
+    qv.insert(qv.end(), s.v, s.v + scene.dof_count());
+    return qv;
+  };
+  INFO("blocks of " << block << " points, " << threads << " threads");
+  const auto blocked = run(block), whole = run(0);
+  CHECK(std::memcmp(blocked.data(), whole.data(), blocked.size() * sizeof(S)) == 0);
+  sinew::SkinSpec<S> bad = box<S>(3, 3, 3, 0.01, 50, 0.05);
+  bad.grid_block_points = -1;
+  CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(bad), Catch::Contains("grid_block_points must be >= 0"));
+}
+
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels' forces and energy", "[tissue][skin]",
                    float, double) {
   using S = TestType;

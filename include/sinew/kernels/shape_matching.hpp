@@ -12,6 +12,15 @@ namespace sinew::kernels {
 /// Points per shape-matching element (a hexahedral lattice cell).
 inline constexpr int element_vertices = 8;
 
+/// Kernel k over [begin, begin + n) as a pass of n threads: thread i runs k(begin + i) (a part of
+/// a pass, as ShapeMatchingSkin's blocks of the grid kernels run).
+template <class K>
+struct Shifted {
+  K kernel;
+  index begin;
+  SINEW_HD SINEW_INLINE void operator()(index i) const { kernel(begin + i); }
+};
+
 /// Loads an element's 8 corners (point corner(l) for corner l) into px, py, pz and forms their
 /// centroid c and mean velocity u: the first part of both fits (ElementFit, GridFit).
 template <class S, class Corner>

@@ -40,6 +40,11 @@ struct SkinSpec {
   /// by the grid kernels, which keep no per-slot index or rest offset (kernels::GridFit); false
   /// keeps the general kernels for it too (the same forces to rounding).
   bool grid_kernels = true;
+  /// The grid kernels' fit and gather run in blocks of this many points (the fit of the cells
+  /// that a block's points need, then their gather), so that the cell data a block writes are
+  /// still in cache when its gather reads them; the forces are bitwise the same for any value.
+  /// 0: one fit pass over every cell, then one gather. Host policies only (a device runs one each).
+  index grid_block_points = 32768;
   /// Optional, for display only: the quads of the outer skin (point indices, counter-clockwise
   /// seen from outside). Empty: a viewer draws every boundary face of the lattice.
   std::vector<std::array<index, 4>> surface;
@@ -73,6 +78,7 @@ class ShapeMatchingSkin {
                     who + "needs one stiffness and one damping per element");
     detail::require(static_cast<index>(spec_.mass.size()) == np, who + "needs one mass per point");
     detail::require(spec_.iterations >= 1, who + "iterations must be >= 1");
+    detail::require(spec_.grid_block_points >= 0, who + "grid_block_points must be >= 0 (0: no blocks)");
     for (index i = 0; i < np; ++i)
       detail::require_lazy(std::isfinite(double(spec_.mass[i])) && spec_.mass[i] > 0,
                            [&] { return who + "point " + std::to_string(i) + ": mass must be > 0"; });
@@ -193,11 +199,24 @@ class ShapeMatchingSkin {
                      const vec3& g) const {
     require_memory<Exec, Arrays>();
     if (uses_grid()) {
-      if (grid_axial_)
-        fit_pass<kernels::GridFitAxial>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
-      else
-        fit_pass<kernels::GridFit>(exec, grid_fit_count(), grid_fit_kernel(arrays, x, v));
-      for_each(exec, point_count(), grid_goal_kernel(arrays, x, v, a, g));
+      const kernels::GridFit<S> fit = grid_fit_kernel(arrays, x, v);
+      const kernels::GridGoalAccel<S> gather = grid_goal_kernel(arrays, x, v, a, g);
+      const index np = point_count(), fits = grid_fit_count();
+      index block = spec_.grid_block_points;
+      if (runs_on_device_v<Exec> || block == 0 || block >= np) block = np;
+      // point i gathers the cells whose first corners lie in [i - nxy - nx - 1, i]: before the
+      // gather of [begin, end) the fit has run up to first corner end - 1
+      for (index begin = 0, fitted = 0; begin < np; begin += block) {
+        const index end = std::min(np, begin + block), fit_end = std::min(fits, end);
+        if (fit_end > fitted) {
+          if (grid_axial_)
+            fit_pass<kernels::GridFitAxial>(exec, fitted, fit_end, fit);
+          else
+            fit_pass<kernels::GridFit>(exec, fitted, fit_end, fit);
+          fitted = fit_end;
+        }
+        for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S>>{gather, begin});
+      }
       return;
     }
     // the common counts as constants, so that both loops vectorise
@@ -589,18 +608,23 @@ class ShapeMatchingSkin {
   /// constants, so that the loop vectorises; other counts at run time.
   template <template <class, int> class Fit, class Exec, class Args>
   void fit_pass(const Exec& exec, index n, const Args& fit) const {
+    fit_pass<Fit>(exec, 0, n, fit);
+  }
+  /// The same over the threads [begin, end).
+  template <template <class, int> class Fit, class Exec, class Args>
+  void fit_pass(const Exec& exec, index begin, index end, const Args& fit) const {
     switch (spec_.iterations) {
       case 1:
-        for_each(exec, n, Fit<S, 1>{fit});
+        for_each(exec, end - begin, kernels::Shifted<Fit<S, 1>>{Fit<S, 1>{fit}, begin});
         break;
       case 2:
-        for_each(exec, n, Fit<S, 2>{fit});
+        for_each(exec, end - begin, kernels::Shifted<Fit<S, 2>>{Fit<S, 2>{fit}, begin});
         break;
       case 3:
-        for_each(exec, n, Fit<S, 3>{fit});
+        for_each(exec, end - begin, kernels::Shifted<Fit<S, 3>>{Fit<S, 3>{fit}, begin});
         break;
       default:
-        for_each(exec, n, Fit<S, 0>{fit});
+        for_each(exec, end - begin, kernels::Shifted<Fit<S, 0>>{Fit<S, 0>{fit}, begin});
     }
   }
 
