@@ -35,6 +35,23 @@ S largest_force(const sinew::ShapeMatchingSkin<S>& skin, std::vector<S>& q, std:
   return worst;
 }
 
+/// The positions, then the velocities, of a scene of `skin` alone after 100 semi-implicit steps of
+/// 0.2 ms from its rest state with each value scaled by 1 + 0.1 sin(i), every pass on `threads`
+/// OpenMP threads.
+template <class S>
+std::vector<S> stepped(const sinew::ShapeMatchingSkin<S>& skin, int threads) {
+  sinew::SceneOptions<S> o;
+  o.dt = S(2e-4);
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>> scene(
+      sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads, 0});
+  auto s = scene.state();
+  for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= S(1) + S(0.1) * std::sin(S(i));
+  for (int k = 0; k < 100; ++k) scene.step();
+  std::vector<S> qv(s.q, s.q + scene.dof_count());
+  qv.insert(qv.end(), s.v, s.v + scene.dof_count());
+  return qv;
+}
+
 }  // namespace
 
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: a lattice at rest feels no force", "[tissue][skin]", float, double) {
@@ -98,18 +115,8 @@ TEST_CASE("ShapeMatchingSkin: a stretched lattice returns to its rest shape", "[
 TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tissue][skin]") {
   using S = double;
   const bool grid = GENERATE(true, false);
-  auto run = [grid](int threads) {
-    sinew::ShapeMatchingSkin<S> skin(box<S>(12, 10, 8, 0.01, 50, 0.05, grid));
-    sinew::SceneOptions<S> o;
-    o.dt = 2e-4;
-    sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
-        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads, 0});
-    auto s = scene.state();
-    for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= 1.0 + 0.1 * std::sin(double(i));
-    for (int k = 0; k < 100; ++k) scene.step();
-    return std::vector<S>(s.q, s.q + scene.dof_count());
-  };
-  const auto one = run(1), two = run(2);
+  const sinew::ShapeMatchingSkin<S> skin(box<S>(12, 10, 8, 0.01, 50, 0.05, grid));
+  const auto one = stepped(skin, 1), two = stepped(skin, 2);
   CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(S)) == 0);
 }
 
@@ -122,18 +129,9 @@ TEST_CASE("ShapeMatchingSkin: the grid kernels' blocks give the bits of one pass
   auto run = [threads](sinew::index points) {
     sinew::SkinSpec<S> spec = box<S>(12, 10, 8, 0.01, 50, 0.05);
     spec.grid_block_points = points;
-    sinew::ShapeMatchingSkin<S> skin(spec);
+    const sinew::ShapeMatchingSkin<S> skin(spec);
     REQUIRE(skin.uses_axial_grid());
-    sinew::SceneOptions<S> o;
-    o.dt = 2e-4;
-    sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<S>>
-        scene(sinew::Skeleton<S>{}, o, skin, {}, {}, sinew::OpenMP{0, threads, 0});
-    auto s = scene.state();
-    for (sinew::index i = 0; i < scene.dof_count(); ++i) s.q[i] *= 1.0 + 0.1 * std::sin(double(i));
-    for (int k = 0; k < 100; ++k) scene.step();
-    std::vector<S> qv(s.q, s.q + scene.dof_count());
-    qv.insert(qv.end(), s.v, s.v + scene.dof_count());
-    return qv;
+    return stepped(skin, threads);
   };
   INFO("blocks of " << block << " points, " << threads << " threads");
   const auto blocked = run(block), whole = run(0);
