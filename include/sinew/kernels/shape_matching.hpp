@@ -319,7 +319,8 @@ struct GridFitArgs {
 /// about 8 eps |x|, times |c - x_0| < h is of the size of the positions' own rounding, eps |x|,
 /// times the 8 offsets of size h / 2); it saves the centroid's subtraction before the products.
 /// Axial: the edges lie along x, y and z (edge[1], edge[2], edge[3], edge[5], edge[6], edge[7]
-/// zero, as model::box_lattice's), so that W_a = (k |e_a|) R's column a, 9 products in place of 36.
+/// zero, as model::box_lattice's), so that W_a is k |e_a| times R's column a (9 products where
+/// general edges take 27) and the moment matrix comes from sums over corners (no rest offsets).
 template <class S, int FixedIterations = 0, bool Axial = false>
 struct GridFit : GridFitArgs<S> {
   SINEW_HD SINEW_INLINE void operator()(index p) const {
