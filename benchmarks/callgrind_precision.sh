@@ -7,11 +7,7 @@
 #   benchmarks/callgrind_precision.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
-command -v valgrind >/dev/null || { echo "callgrind_precision: valgrind is missing (apt install valgrind)" >&2; exit 1; }
-cmake -S . -B build-callgrind -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_EXAMPLES=OFF \
-  -DSINEW_CHECK_HEADERS=OFF -DSINEW_BUILD_BENCHMARKS=ON -DSINEW_BENCH_ARCH=x86-64-v3 >/dev/null
-cmake --build build-callgrind -j "$(nproc)" --target bench_precision
+bash benchmarks/callgrind_build.sh bench_precision
 bin=build-callgrind/benchmarks/bench_precision
 tmp=$(mktemp -d)
 out=docs/data/bench_precision_callgrind.json

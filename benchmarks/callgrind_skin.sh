@@ -7,11 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=${1:-50}
-bash scripts/setup.sh
-command -v valgrind >/dev/null || { echo "callgrind_skin: valgrind is missing (apt install valgrind)" >&2; exit 1; }
-cmake -S . -B build-callgrind -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_EXAMPLES=OFF \
-  -DSINEW_CHECK_HEADERS=OFF -DSINEW_BUILD_BENCHMARKS=ON -DSINEW_BENCH_ARCH=x86-64-v3 >/dev/null
-cmake --build build-callgrind -j "$(nproc)" --target skin_steps
+bash benchmarks/callgrind_build.sh skin_steps
 bin=build-callgrind/benchmarks/skin_steps
 tmp=$(mktemp -d)
 printf '%-8s %-8s %6s %14s\n' scalar kernels nodes "Ir/node/step"

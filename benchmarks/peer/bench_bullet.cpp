@@ -89,15 +89,6 @@ struct BulletBody {
   }
 };
 
-/// The dt the comparison runs at: sinew's suggest_dt for the lattice (the same for every n).
-double common_dt() {
-  static const double dt = [] {
-    auto scene = sinew_scene<double>(4, 1e-4);
-    return double(sinew::suggest_dt(*scene));
-  }();
-  return dt;
-}
-
 /// sinew's scene step, ns per node: the grid kernels (Grid) or the general ones.
 template <class S, bool Grid>
 void BM_SinewSkin(benchmark::State& state) {

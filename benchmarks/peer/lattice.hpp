@@ -38,4 +38,13 @@ inline std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt, bool grid = t
   return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)));
 }
 
+/// The dt the comparison runs at: sinew's suggest_dt for the lattice (the same for every n).
+inline double common_dt() {
+  static const double dt = [] {
+    auto scene = sinew_scene<double>(4, 1e-4);
+    return double(sinew::suggest_dt(*scene));
+  }();
+  return dt;
+}
+
 }  // namespace sinew::bench::peer

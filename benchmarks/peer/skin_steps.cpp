@@ -18,8 +18,7 @@ __attribute__((noinline)) void run_steps(Scene& scene, long steps) {
 
 template <class S>
 int run(int n, long steps, bool grid) {
-  auto probe = sinew::bench::peer::sinew_scene<double>(4, 1e-4);
-  auto scene = sinew::bench::peer::sinew_scene<S>(n, double(sinew::suggest_dt(*probe)), grid);
+  auto scene = sinew::bench::peer::sinew_scene<S>(n, sinew::bench::peer::common_dt(), grid);
   run_steps(*scene, steps);
   const auto x = scene->template positions<0>();
   // the top corner's height, so that the steps are not optimised away and a blow-up shows

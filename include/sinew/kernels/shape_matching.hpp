@@ -269,10 +269,6 @@ SINEW_HD SINEW_INLINE constexpr index grid_offset(int l, index nx, index nxy) {
   return index(grid_step_x(l)) + nx * grid_step_y(l) + nxy * grid_step_z(l);
 }
 
-/// The corner with the steps (1 - a, 1 - b, 1 - c) of corner l's (a, b, c): flipping bits 1 and 2
-/// flips all three steps.
-SINEW_HD SINEW_INLINE constexpr int grid_mirror(int l) { return l ^ 6; }
-
 /// The fit and gather of ElementFit / PointGoalAccel for a box lattice (nx * ny * nz points in
 /// x-fastest order, one element per cell, every cell with the same rest offsets r_l). The
 /// structure replaces the per-slot arrays: a cell's corners are its first corner plus
@@ -412,8 +408,8 @@ struct GridEnergyTerms {
 };
 
 /// The gather for a box lattice: point i sums G over its cells, at i + grid_offset(l), in which it
-/// is corner grid_mirror(l), less W_a of the cells in which it is the low corner along a (those
-/// with s_a(l) = 1), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
+/// is the corner with the steps one minus l's (corner l ^ 6), less W_a of the cells in which it is the low corner along
+/// a (those with s_a(l) = 1), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
 template <class S>
 struct GridGoalAccelArgs {
   const S* x;

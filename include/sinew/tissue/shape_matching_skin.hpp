@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -613,18 +614,19 @@ class ShapeMatchingSkin {
   /// The same over the threads [begin, end).
   template <template <class, int> class Fit, class Exec, class Args>
   void fit_pass(const Exec& exec, index begin, index end, const Args& fit) const {
+    const auto pass = [&](auto fixed) {
+      using F = Fit<S, decltype(fixed)::value>;
+      for_each(exec, end - begin, kernels::Shifted<F>{F{fit}, begin});
+    };
     switch (spec_.iterations) {
       case 1:
-        for_each(exec, end - begin, kernels::Shifted<Fit<S, 1>>{Fit<S, 1>{fit}, begin});
-        break;
+        return pass(std::integral_constant<int, 1>{});
       case 2:
-        for_each(exec, end - begin, kernels::Shifted<Fit<S, 2>>{Fit<S, 2>{fit}, begin});
-        break;
+        return pass(std::integral_constant<int, 2>{});
       case 3:
-        for_each(exec, end - begin, kernels::Shifted<Fit<S, 3>>{Fit<S, 3>{fit}, begin});
-        break;
+        return pass(std::integral_constant<int, 3>{});
       default:
-        for_each(exec, end - begin, kernels::Shifted<Fit<S, 0>>{Fit<S, 0>{fit}, begin});
+        return pass(std::integral_constant<int, 0>{});
     }
   }
 
