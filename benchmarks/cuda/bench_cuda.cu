@@ -204,8 +204,8 @@ struct DeviceLattice {
   sinew::kernels::GridGoalAccel<S> grid_gather() {
     sinew::kernels::GridGoalAccel<S> g;
     grid_common(g);
-    g.goal = goal.data(), g.k_sum = ksum.data(), g.d_sum = dsum.data(), g.share = share.data(), g.inv_mass = inv.data(),
-    g.ax = ax.data(), g.ay = ay.data(), g.az = az.data(), g.gx = 0, g.gy = 0, g.gz = S(-9.81);
+    g.goal = goal.data(), g.layer = nullptr, g.k_sum = ksum.data(), g.d_sum = dsum.data(), g.share = share.data(),
+    g.inv_mass = inv.data(), g.ax = ax.data(), g.ay = ay.data(), g.az = az.data(), g.gx = 0, g.gy = 0, g.gz = S(-9.81);
     return g;
   }
 };

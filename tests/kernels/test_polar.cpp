@@ -101,3 +101,41 @@ TEST_CASE("extract_rotation: float gives the rotation to float precision", "[ker
     CHECK((q.toRotationMatrix().cast<double>() - closest_rotation(A)).norm() < 1e-5);
   }
 }
+
+TEST_CASE("rotation_step: the step of Mueller et al. (2016) turned by (1, omega / 2), formed without R",
+          "[kernels][polar]") {
+  // the step as the paper writes it, from R's columns: omega = sum_i r_i x a_i / (|sum_i r_i . a_i|
+  // + 1e-9), then q <- (1, omega / 2) q normalised; the kernel forms the same quaternion from
+  // Davenport's K (tr(R^T A) = q^T K q). Random matrices (any sign of det A) and rotations. Both
+  // round n and d by a few eps |A| (sums of products of A with unit quaternion entries), so q
+  // differs by at most 64 eps |A| / |(d, n / 2)| and |omega| by 64 eps |A| (1 / |n| + 1 / d)
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  const double eps = std::numeric_limits<double>::epsilon();
+  double worst_q = 0, worst_omega = 0;
+  for (int k = 0; k < 2000; ++k) {
+    Eigen::Matrix3d A;
+    for (int e = 0; e < 9; ++e) A(e / 3, e % 3) = n01(rng);
+    const Eigen::Quaterniond q0 = Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized();
+    const Eigen::Matrix3d R = q0.toRotationMatrix();
+    Eigen::Vector3d num = Eigen::Vector3d::Zero();
+    double dot = 0;
+    for (int i = 0; i < 3; ++i) num += R.col(i).cross(A.col(i)), dot += R.col(i).dot(A.col(i));
+    const double d = std::abs(dot) + 1e-9;
+    const Eigen::Vector3d omega = num / d;
+    const Eigen::Quaterniond expected =
+        (Eigen::Quaterniond(1, omega.x() / 2, omega.y() / 2, omega.z() / 2) * q0).normalized();
+    const double a[9] = {A(0, 0), A(0, 1), A(0, 2), A(1, 0), A(1, 1), A(1, 2), A(2, 0), A(2, 1), A(2, 2)};
+    double w = q0.w(), x = q0.x(), y = q0.y(), z = q0.z();
+    const double got = sinew::kernels::rotation_step(a, w, x, y, z);
+    const double q_bound = 64 * eps * A.norm() / std::sqrt(d * d + num.squaredNorm() / 4);
+    const double omega_bound = 64 * eps * A.norm() * (1 / num.norm() + 1 / d);
+    const Eigen::Vector4d diff(w - expected.w(), x - expected.x(), y - expected.y(), z - expected.z());
+    worst_q = std::max(worst_q, diff.cwiseAbs().maxCoeff() / q_bound);
+    worst_omega = std::max(worst_omega, std::abs(got - omega.norm()) / omega.norm() / omega_bound);
+    // a unit quaternion out
+    CHECK(std::abs(w * w + x * x + y * y + z * z - 1) <= 8 * eps);
+  }
+  CHECK(worst_q <= 1);
+  CHECK(worst_omega <= 1);
+}

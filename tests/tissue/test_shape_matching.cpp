@@ -141,6 +141,47 @@ TEST_CASE("ShapeMatchingSkin: the grid kernels' blocks give the bits of one pass
   CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(bad), Catch::Contains("grid_block_points must be >= 0"));
 }
 
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid gather's host passes give the bits of one thread a point",
+                   "[tissue][skin]", float, double) {
+  // a host gathers a component at a time in two passes (kernels::GridLayerSum, GridGoalAccel<S, J>),
+  // in blocks; a device runs GridGoalAccel<S> (all three, the layer sums in the thread): the same
+  // additions, so the same bits, for every block size. Unequal k, d and masses, a moving, noisy state.
+  using S = TestType;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const sinew::index block = GENERATE(0, 1, 29, 35);
+  sinew::SkinSpec<S> spec = box<S>(7, 5, 4, S(0.01), 100, S(0.1));
+  for (std::size_t e = 0; e < spec.elements.size(); ++e)
+    spec.stiffness[e] = S(100) * S(1 + e % 7), spec.damping[e] = S(0.1) * S(1 + e % 5);
+  for (std::size_t i = 0; i < spec.mass.size(); ++i) spec.mass[i] = S(0.001) * S(1 + i % 3);
+  spec.grid_block_points = block;
+  const sinew::ShapeMatchingSkin<S> skin(spec);
+  REQUIRE(skin.uses_axial_grid());
+  const sinew::index n = skin.point_count();
+  std::vector<S> q(3 * n), v(3 * n), host(3 * n), one(3 * n, S(-1));
+  auto x = sinew::points_in_blocks(q.data(), n);
+  auto vel = sinew::points_in_blocks(v.data(), n);
+  for (sinew::index i = 0; i < n; ++i) {
+    const S t = S(i);
+    x.set(i,
+          vec3(S(1.1) * spec.points[std::size_t(i)] + S(0.001) * vec3(std::sin(t), std::cos(3 * t), std::sin(5 * t))));
+    vel.set(i, S(0.1) * vec3(std::cos(2 * t), std::sin(7 * t), std::cos(11 * t)));
+  }
+  const auto cx = sinew::points_in_blocks<const S>(q.data(), n), cv = sinew::points_in_blocks<const S>(v.data(), n);
+  const vec3 g(0, 0, S(-9.81));
+  skin.accelerations(sinew::Serial{}, S(0), cx, cv, sinew::points_in_blocks(host.data(), n), g);
+  // the fit's planes as accelerations() left them, gathered one thread a point
+  const sinew::kernels::GridGoalAccel<S> gather =
+      skin.grid_goal_kernel(cx, cv, sinew::points_in_blocks(one.data(), n), g);
+  for (sinew::index i = 0; i < n; ++i) gather(i);
+  INFO("blocks of " << block << " points");
+  CHECK(std::memcmp(host.data(), one.data(), host.size() * sizeof(S)) == 0);
+  // not gravity alone: the stretch by 10 % (1 mm a cell, k of 100-700 N/m on 1-3 g) pulls at tens of m/s^2
+  const auto ap = sinew::points_in_blocks<const S>(host.data(), n);
+  S largest = 0;
+  for (sinew::index i = 0; i < n; ++i) largest = std::max(largest, (ap.get(i) - g).norm());
+  CHECK(largest > S(10));
+}
+
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels' forces and energy", "[tissue][skin]",
                    float, double) {
   using S = TestType;

@@ -20,36 +20,44 @@ SINEW_HD SINEW_INLINE void quaternion_matrix(S w, S x, S y, S z, S (&r)[9]) {
   r[6] = 2 * (xz - wy), r[7] = 2 * (yz + wx), r[8] = 1 - 2 * (xx + yy);
 }
 
-/// One iteration of the rotation fit on the unit quaternion (w, x, y, z) for the 3x3 matrix a
+/// One iteration of the rotation fit on the unit quaternion q = (w, x, y, z) for the 3x3 matrix a
 /// (row-major): with R the quaternion's matrix and r_i, a_i the columns of R and A,
 /// \f[ \omega = \frac{\sum_i r_i \times a_i}{\left|\sum_i r_i \cdot a_i\right| + \epsilon}, \f]
 /// a Newton step on the rotation's angle (Mueller et al. 2016, Algorithm 1). The turn by omega
 /// is applied as the quaternion (1, omega / 2), normalised: the same axis, by the angle
 /// 2 atan(|omega| / 2) = |omega| (1 - |omega|^2 / 12 + ...) in place of |omega|, so that the
 /// step has no branch and no sin or cos and vectorises across elements; it has the same fixed
-/// point. Returns |omega| (before the turn). Branch-free, for CPU loops and GPU threads alike.
+/// point. The step is computed without R: with K the symmetric 4x4 matrix for which
+/// tr(R^T A) = q^T K q (Davenport's; Horn 1987, "Closed-form solution of absolute orientation
+/// using unit quaternions", Sec. 4), p = K q gives p (x) q* = (sum_i r_i . a_i, sum_i r_i x a_i),
+/// so that, with d = |q . p| + epsilon,
+/// \f[ (d, \tfrac12 \textstyle\sum_i r_i \times a_i) \otimes q = \tfrac12 \left(K q + (2d - q \cdot K q)\, q\right),
+/// \f] the same quaternion as (1, omega / 2) q times d / 2 > 0, which the normalisation takes out: about 50 operations
+/// where forming R, the sums and the product take about 90, and one division (the normalisation's). Returns |omega|
+/// (before the turn). Branch-free, for CPU loops and GPU threads alike.
 template <class S>
 SINEW_HD SINEW_INLINE S rotation_step(const S (&a)[9], S& w, S& x, S& y, S& z) {
-  S R[9];
-  quaternion_matrix(w, x, y, z, R);
-  const S r00 = R[0], r01 = R[1], r02 = R[2], r10 = R[3], r11 = R[4], r12 = R[5], r20 = R[6], r21 = R[7], r22 = R[8];
-  // sum over columns j of R.col(j) x A.col(j), and of R.col(j) . A.col(j)
-  const S nx = (r10 * a[6] - r20 * a[3]) + (r11 * a[7] - r21 * a[4]) + (r12 * a[8] - r22 * a[5]);
-  const S ny = (r20 * a[0] - r00 * a[6]) + (r21 * a[1] - r01 * a[7]) + (r22 * a[2] - r02 * a[8]);
-  const S nz = (r00 * a[3] - r10 * a[0]) + (r01 * a[4] - r11 * a[1]) + (r02 * a[5] - r12 * a[2]);
-  const S dot = (r00 * a[0] + r10 * a[3] + r20 * a[6]) + (r01 * a[1] + r11 * a[4] + r21 * a[7]) +
-                (r02 * a[2] + r12 * a[5] + r22 * a[8]);
+  // K: tr(R^T A) = A00 (ww + xx - yy - zz) + A01 2 (xy - wz) + ... (quaternion_matrix's R)
+  const S s48 = a[4] + a[8];
+  const S kww = a[0] + s48, kxx = a[0] - s48, kyy = (a[4] - a[0]) - a[8], kzz = (a[8] - a[0]) - a[4];
+  const S kwx = a[7] - a[5], kwy = a[2] - a[6], kwz = a[3] - a[1];
+  const S kxy = a[1] + a[3], kxz = a[2] + a[6], kyz = a[5] + a[7];
+  // p = K q
+  const S pw = kww * w + kwx * x + kwy * y + kwz * z;
+  const S px = kwx * w + kxx * x + kxy * y + kxz * z;
+  const S py = kwy * w + kxy * x + kyy * y + kyz * z;
+  const S pz = kwz * w + kxz * x + kyz * y + kzz * z;
+  const S dot = pw * w + px * x + py * y + pz * z;  // sum_i r_i . a_i
   const S d = (dot < 0 ? -dot : dot) + S(1e-9);
-  // q <- (1, omega / 2) q, normalised, with omega = n / d: the quaternion is formed as
-  // (d, n / 2) q, the same one times d > 0, which the normalisation takes out, so that the step
-  // divides once (the normalisation's), not twice
-  const S hx = S(0.5) * nx, hy = S(0.5) * ny, hz = S(0.5) * nz;
-  const S nw = d * w - (hx * x + hy * y + hz * z);
-  const S qx = d * x + w * hx + (hy * z - hz * y);
-  const S qy = d * y + w * hy + (hz * x - hx * z);
-  const S qz = d * z + w * hz + (hx * y - hy * x);
-  const S s = S(1) / detail::sqrt_hd(nw * nw + qx * qx + qy * qy + qz * qz);
-  w = nw * s, x = qx * s, y = qy * s, z = qz * s;
+  // omega's numerator, the vector part of p (x) q*: w p_v - p_w q_v - p_v x q_v (the return
+  // value only; a caller that drops it does not compute it)
+  const S nx = (w * px - pw * x) - (py * z - pz * y);
+  const S ny = (w * py - pw * y) - (pz * x - px * z);
+  const S nz = (w * pz - pw * z) - (px * y - py * x);
+  const S sigma = S(2) * d - dot;
+  const S qw = pw + sigma * w, qx = px + sigma * x, qy = py + sigma * y, qz = pz + sigma * z;
+  const S s = S(1) / detail::sqrt_hd(qw * qw + qx * qx + qy * qy + qz * qz);
+  w = qw * s, x = qx * s, y = qy * s, z = qz * s;
   return detail::sqrt_hd(nx * nx + ny * ny + nz * nz) / d;
 }
 

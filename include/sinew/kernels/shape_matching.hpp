@@ -59,18 +59,25 @@ SINEW_HD SINEW_INLINE void rotation_steps(const S (&a)[9], S& w, S& x, S& y, S& 
   }
 }
 
-/// The gathers' last step (PointGoalAccel, GridGoalAccel), from point i's summed pulls f:
-/// a_i = (share_i / m_i) (f - K_i x_i - D_i v_i) + g, with the point fields of the gather's args k.
+/// The gathers' last step (PointGoalAccel, GridGoalAccel) for component j of point i, from its
+/// summed pull f: a_ij = (share_i / m_i) (f - K_i x_ij - D_i v_ij) + g_j, with the point fields
+/// of the gather's args k.
+template <class S, class Args>
+SINEW_HD SINEW_INLINE void store_goal_component(const Args& k, index i, int j, S f) {
+  const S* x[3] = {k.x, k.y, k.z};
+  const S* v[3] = {k.vx, k.vy, k.vz};
+  S* out[3] = {k.ax, k.ay, k.az};
+  const S g[3] = {k.gx, k.gy, k.gz};
+  f -= k.k_sum[i] * x[j][i] + k.d_sum[i] * v[j][i];
+  out[j][i] = (k.inv_mass[i] * k.share[i]) * f + g[j];
+}
+
+/// store_goal_component for the three components of point i's summed pull (fx, fy, fz).
 template <class S, class Args>
 SINEW_HD SINEW_INLINE void store_goal_acceleration(const Args& k, index i, S fx, S fy, S fz) {
-  const S K = k.k_sum[i], D = k.d_sum[i];
-  fx -= K * k.x[i] + D * k.vx[i];
-  fy -= K * k.y[i] + D * k.vy[i];
-  fz -= K * k.z[i] + D * k.vz[i];
-  const S w = k.inv_mass[i] * k.share[i];
-  k.ax[i] = w * fx + k.gx;
-  k.ay[i] = w * fy + k.gy;
-  k.az[i] = w * fz + k.gz;
+  store_goal_component(k, i, 0, fx);
+  store_goal_component(k, i, 1, fy);
+  store_goal_component(k, i, 2, fz);
 }
 
 /// Fits each element's rotation and centroid to its current points.
@@ -410,6 +417,8 @@ struct GridEnergyTerms {
 /// The gather for a box lattice: point i sums G over its cells, at i + grid_offset(l), in which it
 /// is the corner with the steps one minus l's (corner l ^ 6), less W_a of the cells in which it is the low corner along
 /// a (those with s_a(l) = 1), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
+/// The sum runs by layers (grid_layer_sum): the pull V of the 2 x 2 cells at c, c + 1, c + nx,
+/// c + nx + 1 of one layer, less their W_z, which point i takes from the layers at i and i + nxy.
 template <class S>
 struct GridGoalAccelArgs {
   const S* x;
@@ -422,6 +431,7 @@ struct GridGoalAccelArgs {
   index nxy;
   index cells;
   const S* goal;  ///< GridFit's 12 planes
+  S* layer;       ///< 3 planes: grid_layer_sum per padded cell (GridLayerSum's output; host passes only)
   const S* k_sum;
   const S* d_sum;
   const S* share;
@@ -432,22 +442,59 @@ struct GridGoalAccelArgs {
   S gx, gy, gz;
 };
 
+/// Component j of the pull of the four cells c, c + 1, c + nx, c + nx + 1 (one layer's 2 x 2, the
+/// cells of the point c less the layer below) on the point whose cells they are:
+/// \f[ V_j(c) = \sum_{4} G_j - W_{x,j}(c + 1) - W_{x,j}(c + n_x + 1) - W_{y,j}(c + n_x) - W_{y,j}(c + n_x + 1), \f]
+/// G less W_x where that point steps along x into the cell and W_y where it steps along y.
 template <class S>
+SINEW_HD SINEW_INLINE S grid_layer_sum(const S* goal, index n, index nx, index c, int j) {
+  const S *G = goal + j * n, *X = goal + (3 + j) * n, *Y = goal + (6 + j) * n;
+  const index r = c + nx;
+  return ((G[c] + G[c + 1]) + (G[r] + G[r + 1])) - ((X[c + 1] + X[r + 1]) + (Y[r] + Y[r + 1]));
+}
+
+/// Component j of point i's summed pull, sum_e P_{e,i}: the layer sums at i and i + nxy (the
+/// second layer is the one the point steps into along z), less that layer's W_z:
+/// \f[ \sum_{e \ni i} P_{e,i} = V(i) + V(i + n_{xy}) - \textstyle\sum_{4} W_{z}(i + n_{xy} + \{0, 1, n_x, n_x + 1\}),
+/// \f] 12 additions where the sum cell by cell takes 20; v0 and v1 are V_j(i) and V_j(i + nxy).
+template <class S>
+SINEW_HD SINEW_INLINE S grid_gather_component(const GridGoalAccelArgs<S>& a, index i, int j, S v0, S v1) {
+  const S* Z = a.goal + (9 + j) * a.cells;
+  const index r2 = i + a.nxy, r3 = r2 + a.nx;
+  return (v0 + v1) - ((Z[r2] + Z[r2 + 1]) + (Z[r3] + Z[r3 + 1]));
+}
+
+/// The layer sums of component J (grid_layer_sum) into the `layer` planes, one thread per padded
+/// cell c: the first of a host's two passes a component (GridLayerSum, then GridGoalAccel<S, J>).
+template <class S, int J>
+struct GridLayerSum : GridGoalAccelArgs<S> {
+  static_assert(J >= 0 && J < 3, "GridLayerSum: J is a component (0, 1, 2)");
+  SINEW_HD SINEW_INLINE void operator()(index c) const {
+    this->layer[J * this->cells + c] = grid_layer_sum(this->goal, this->cells, this->nx, c, J);
+  }
+};
+
+/// The gather: component J (0, 1, 2) of every point's acceleration from GridLayerSum's planes, or
+/// all three from the fit's planes alone (J = -1: one thread per point, as a device runs it, the
+/// layer sums formed in the thread; the same additions, so the same sums to the bit). A host runs
+/// GridLayerSum and this a component at a time: each pass reads 4 to 8 arrays, where one pass of all
+/// three reads the 12 planes at up to 8 offsets, more addresses than the CPU has registers for.
+template <class S, int J = -1>
 struct GridGoalAccel : GridGoalAccelArgs<S> {
+  static_assert(J >= -1 && J < 3, "GridGoalAccel: J is a component (0, 1, 2) or -1 (all three)");
   SINEW_HD SINEW_INLINE void operator()(index i) const {
     const GridGoalAccelArgs<S>& a = *this;
     const index n = a.cells;
-    S fx = 0, fy = 0, fz = 0;
-    SINEW_UNROLL
-    for (int l = 0; l < element_vertices; ++l) {
-      const index c = i + grid_offset(l, a.nx, a.nxy);
-      const S* g = a.goal + c;
-      fx += g[0], fy += g[n], fz += g[2 * n];
-      if (grid_step_x(l)) fx -= g[3 * n], fy -= g[4 * n], fz -= g[5 * n];
-      if (grid_step_y(l)) fx -= g[6 * n], fy -= g[7 * n], fz -= g[8 * n];
-      if (grid_step_z(l)) fx -= g[9 * n], fy -= g[10 * n], fz -= g[11 * n];
+    if constexpr (J >= 0) {
+      const S* v = a.layer + J * n;
+      store_goal_component(a, i, J, grid_gather_component(a, i, J, v[i], v[i + a.nxy]));
+    } else {
+      SINEW_UNROLL
+      for (int j = 0; j < 3; ++j) {
+        const S v0 = grid_layer_sum(a.goal, n, a.nx, i, j), v1 = grid_layer_sum(a.goal, n, a.nx, i + a.nxy, j);
+        store_goal_component(a, i, j, grid_gather_component(a, i, j, v0, v1));
+      }
     }
-    store_goal_acceleration(a, i, fx, fy, fz);
   }
 };
 

@@ -206,8 +206,9 @@ class ShapeMatchingSkin {
       index block = spec_.grid_block_points;
       if (runs_on_device_v<Exec> || block == 0 || block >= np) block = np;
       // point i gathers the cells whose first corners lie in [i - nxy - nx - 1, i]: before the
-      // gather of [begin, end) the fit has run up to first corner end - 1
-      for (index begin = 0, fitted = 0; begin < np; begin += block) {
+      // gather of [begin, end) the fit has run up to first corner end - 1, and a host's layer sums
+      // (kernels::GridLayerSum), which read the cells c to c + nx + 1, up to c = end + nxy - 1
+      for (index begin = 0, fitted = 0, summed = 0; begin < np; begin += block) {
         const index end = std::min(np, begin + block), fit_end = std::min(fits, end);
         if (fit_end > fitted) {
           if (grid_axial_)
@@ -216,7 +217,16 @@ class ShapeMatchingSkin {
             fit_pass<kernels::GridFit>(exec, fitted, fit_end, fit);
           fitted = fit_end;
         }
-        for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S>>{gather, begin});
+        if constexpr (runs_on_device_v<Exec> || Arrays::device_memory) {
+          for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S>>{gather, begin});
+        } else {
+          // host memory: two passes a component, each over few arrays (kernels::GridGoalAccel's J)
+          const index sum_end = end + grid_nxy_;
+          gather_component<0>(exec, gather, begin, end, summed, sum_end);
+          gather_component<1>(exec, gather, begin, end, summed, sum_end);
+          gather_component<2>(exec, gather, begin, end, summed, sum_end);
+          summed = sum_end;
+        }
       }
       return;
     }
@@ -275,6 +285,11 @@ class ShapeMatchingSkin {
     kernels::GridGoalAccel<S> k;
     grid_common(k, x, v);
     k.goal = arrays(grid_goal_);
+    // the layer sums are a host's scratch (a device forms them in the gather's threads)
+    if constexpr (Arrays::device_memory)
+      k.layer = nullptr;
+    else
+      k.layer = arrays(grid_layer_);
     k.k_sum = arrays(k_sum_), k.d_sum = arrays(d_sum_), k.share = arrays(share_), k.inv_mass = arrays(inv_mass_);
     k.ax = a.x, k.ay = a.y, k.az = a.z, k.gx = g(0), k.gy = g(1), k.gz = g(2);
     return k;
@@ -559,7 +574,8 @@ class ShapeMatchingSkin {
         if (j != a && edge[a](j) != 0) grid_axial_ = false;
       }
     const auto cells = static_cast<std::size_t>(grid_cells_);
-    grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0);
+    grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0),
+        grid_layer_.assign(3 * cells, 0);
     grid_q_.assign(4 * cells, 0);
     std::fill(grid_q_.begin(), grid_q_.begin() + grid_cells_, S(1));  // identity rotations
     for (index e = 0; e < ne; ++e) {
@@ -607,6 +623,15 @@ class ShapeMatchingSkin {
 
   /// A fit pass of n threads (ElementFit or GridFit) with the common iteration counts, 1 to 3, as
   /// constants, so that the loop vectorises; other counts at run time.
+  /// A host's gather of component J for the points [begin, end): the layer sums of the padded
+  /// cells [summed, sum_end) that earlier blocks have not formed, then the points' accelerations.
+  template <int J, class Exec>
+  static void gather_component(const Exec& exec, const kernels::GridGoalAccel<S>& gather, index begin, index end,
+                               index summed, index sum_end) {
+    const kernels::GridGoalAccelArgs<S>& args = gather;
+    for_each(exec, sum_end - summed, kernels::Shifted<kernels::GridLayerSum<S, J>>{{args}, summed});
+    for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S, J>>{{args}, begin});
+  }
   template <template <class, int> class Fit, class Exec, class Args>
   void fit_pass(const Exec& exec, index n, const Args& fit) const {
     fit_pass<Fit>(exec, 0, n, fit);
@@ -652,7 +677,7 @@ class ShapeMatchingSkin {
   S grid_edge_[9] = {};      ///< the cells' edge vectors (kernels::GridFitArgs::edge)
   bool grid_axial_ = false;  ///< the edges lie along x, y and z (kernels::GridFitAxial)
   std::vector<S> grid_k_, grid_d_;
-  mutable std::vector<S> grid_q_, grid_goal_;
+  mutable std::vector<S> grid_q_, grid_goal_, grid_layer_;
   mutable std::vector<S> element_energy_;  ///< each element's energy, written by energy()'s pass
 };
 
