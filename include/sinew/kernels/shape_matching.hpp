@@ -373,20 +373,36 @@ struct GridFit : GridFitArgs<S> {
     S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
     rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
     f.q[c] = w, f.q[n + c] = qi, f.q[2 * n + c] = qj, f.q[3 * n + c] = qk;
-    S R[9], ge[9];
-    quaternion_matrix(w, qi, qj, qk, R);
-    SINEW_UNROLL
-    for (int j = 0; j < 9; ++j) ge[j] = ke * f.edge[j];
+    S W[9];  // W_a = k R e_a, component j at W[3 a + j]
+    if constexpr (Axial) {
+      // k |e_a| times R's column a, R = quaternion_matrix's, with its factors 2 taken into
+      // t_a = 2 k |e_a|: 9 products, 9 sums and 9 multiplications where R and then k |e_a| R take 36
+      const S xx = qi * qi, yy = qj * qj, zz = qk * qk, xy = qi * qj, xz = qi * qk, yz = qj * qk, wx = w * qi,
+              wy = w * qj, wz = w * qk;
+      const S kx = ke * f.edge[0], ky = ke * f.edge[4], kz = ke * f.edge[8];
+      const S tx = kx + kx, ty = ky + ky, tz = kz + kz;
+      W[0] = kx - tx * (yy + zz), W[1] = tx * (xy + wz), W[2] = tx * (xz - wy);
+      W[3] = ty * (xy - wz), W[4] = ky - ty * (xx + zz), W[5] = ty * (yz + wx);
+      W[6] = tz * (xz + wy), W[7] = tz * (yz - wx), W[8] = kz - tz * (xx + yy);
+    } else {
+      S R[9], ge[9];
+      quaternion_matrix(w, qi, qj, qk, R);
+      SINEW_UNROLL
+      for (int j = 0; j < 9; ++j) ge[j] = ke * f.edge[j];
+      SINEW_UNROLL
+      for (int ax = 0; ax < 3; ++ax) {
+        SINEW_UNROLL
+        for (int j = 0; j < 3; ++j)
+          W[3 * ax + j] = R[3 * j] * ge[3 * ax] + R[3 * j + 1] * ge[3 * ax + 1] + R[3 * j + 2] * ge[3 * ax + 2];
+      }
+    }
     S gsum[3] = {ke * sx + de * ux, ke * sy + de * uy, ke * sz + de * uz};
     SINEW_UNROLL
     for (int ax = 0; ax < 3; ++ax) {
       SINEW_UNROLL
       for (int j = 0; j < 3; ++j) {
-        // component j of W_a = k R e_a
-        const S wj = Axial ? R[3 * j + ax] * ge[4 * ax]
-                           : R[3 * j] * ge[3 * ax] + R[3 * j + 1] * ge[3 * ax + 1] + R[3 * j + 2] * ge[3 * ax + 2];
-        f.goal[(3 + 3 * ax + j) * n + c] = wj;
-        gsum[j] += S(0.5) * wj;
+        f.goal[(3 + 3 * ax + j) * n + c] = W[3 * ax + j];
+        gsum[j] += S(0.5) * W[3 * ax + j];
       }
     }
     f.goal[c] = gsum[0], f.goal[n + c] = gsum[1], f.goal[2 * n + c] = gsum[2];
