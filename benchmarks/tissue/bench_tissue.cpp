@@ -63,8 +63,9 @@ void shape_matching(benchmark::State& state) {
   if (Grid)
     // the least traffic, each array once: per cell k, d, the rotation in and out and the 12 goal
     // values written; per point x and v for each pass, the 12 goal values read (each cell's
-    // once), K, D, share, 1/m and its acceleration (about 0.42 kB per point in double)
-    sinew::bench::bandwidth(state, e * (2 + 8 + 12) * t + double(n) * (12 + 12 + 7) * t);
+    // once), the 3 layer sums written and read, K, D, share, 1/m and its acceleration (about
+    // 0.47 kB per point in double)
+    sinew::bench::bandwidth(state, e * (2 + 8 + 12) * t + double(n) * (12 + 12 + 6 + 7) * t);
   else
     // per element its 8 slots' point index, rest offset and pull (written), k, d, the rotation in
     // and out and the centroid; per point x and v for each of the two passes, its 8 slot entries,

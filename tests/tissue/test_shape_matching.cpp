@@ -143,8 +143,8 @@ TEST_CASE("ShapeMatchingSkin: the grid kernels' blocks give the bits of one pass
 
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid gather's host passes give the bits of one thread a point",
                    "[tissue][skin]", float, double) {
-  // a host gathers a component at a time in two passes (kernels::GridLayerSum, GridGoalAccel<S, J>),
-  // in blocks; a device runs GridGoalAccel<S> (all three, the layer sums in the thread): the same
+  // a host gathers in two passes (kernels::GridLayerSum, then GridGoalAccel<S, true>), in blocks; a
+  // device runs GridGoalAccel<S> (one pass, the layer sums formed in the thread): the same
   // additions, so the same bits, for every block size. Unequal k, d and masses, a moving, noisy state.
   using S = TestType;
   using vec3 = Eigen::Matrix<S, 3, 1>;

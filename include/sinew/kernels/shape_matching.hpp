@@ -480,36 +480,36 @@ SINEW_HD SINEW_INLINE S grid_gather_component(const GridGoalAccelArgs<S>& a, ind
   return (v0 + v1) - ((Z[r2] + Z[r2 + 1]) + (Z[r3] + Z[r3 + 1]));
 }
 
-/// The layer sums of component J (grid_layer_sum) into the `layer` planes, one thread per padded
-/// cell c: the first of a host's two passes a component (GridLayerSum, then GridGoalAccel<S, J>).
-template <class S, int J>
+/// The layer sums (grid_layer_sum) of the three components into the `layer` planes, one thread per
+/// padded cell c: the first of a host's two gather passes (GridLayerSum, then GridGoalAccel<S, true>).
+template <class S>
 struct GridLayerSum : GridGoalAccelArgs<S> {
-  static_assert(J >= 0 && J < 3, "GridLayerSum: J is a component (0, 1, 2)");
   SINEW_HD SINEW_INLINE void operator()(index c) const {
-    this->layer[J * this->cells + c] = grid_layer_sum(this->goal, this->cells, this->nx, c, J);
+    SINEW_UNROLL
+    for (int j = 0; j < 3; ++j)
+      this->layer[j * this->cells + c] = grid_layer_sum(this->goal, this->cells, this->nx, c, j);
   }
 };
 
-/// The gather: component J (0, 1, 2) of every point's acceleration from GridLayerSum's planes, or
-/// all three from the fit's planes alone (J = -1: one thread per point, as a device runs it, the
-/// layer sums formed in the thread; the same additions, so the same sums to the bit). A host runs
-/// GridLayerSum and this a component at a time: each pass reads 4 to 8 arrays, where one pass of all
-/// three reads the 12 planes at up to 8 offsets, more addresses than the CPU has registers for.
-template <class S, int J = -1>
+/// The gather: every point's acceleration from GridLayerSum's planes (Layered, a host's second
+/// pass), or from the fit's planes alone, the layer sums formed in the thread (one pass, as a
+/// device runs it). The same additions in the same order, so the same sums to the bit. A host
+/// takes two passes because its gather is bound by loads: the layer sums are formed once a cell
+/// instead of twice, and each pass reads fewer arrays.
+template <class S, bool Layered = false>
 struct GridGoalAccel : GridGoalAccelArgs<S> {
-  static_assert(J >= -1 && J < 3, "GridGoalAccel: J is a component (0, 1, 2) or -1 (all three)");
   SINEW_HD SINEW_INLINE void operator()(index i) const {
     const GridGoalAccelArgs<S>& a = *this;
     const index n = a.cells;
-    if constexpr (J >= 0) {
-      const S* v = a.layer + J * n;
-      store_goal_component(a, i, J, grid_gather_component(a, i, J, v[i], v[i + a.nxy]));
-    } else {
-      SINEW_UNROLL
-      for (int j = 0; j < 3; ++j) {
-        const S v0 = grid_layer_sum(a.goal, n, a.nx, i, j), v1 = grid_layer_sum(a.goal, n, a.nx, i + a.nxy, j);
-        store_goal_component(a, i, j, grid_gather_component(a, i, j, v0, v1));
+    SINEW_UNROLL
+    for (int j = 0; j < 3; ++j) {
+      S v0, v1;
+      if constexpr (Layered) {
+        v0 = a.layer[j * n + i], v1 = a.layer[j * n + i + a.nxy];
+      } else {
+        v0 = grid_layer_sum(a.goal, n, a.nx, i, j), v1 = grid_layer_sum(a.goal, n, a.nx, i + a.nxy, j);
       }
+      store_goal_component(a, i, j, grid_gather_component(a, i, j, v0, v1));
     }
   }
 };

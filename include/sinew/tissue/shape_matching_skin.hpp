@@ -220,11 +220,12 @@ class ShapeMatchingSkin {
         if constexpr (runs_on_device_v<Exec> || Arrays::device_memory) {
           for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S>>{gather, begin});
         } else {
-          // host memory: two passes a component, each over few arrays (kernels::GridGoalAccel's J)
+          // host memory: the layer sums of the cells [summed, end + nxy) that earlier blocks have
+          // not formed, then the points' accelerations (kernels::GridGoalAccel's Layered)
           const index sum_end = end + grid_nxy_;
-          gather_component<0>(exec, gather, begin, end, summed, sum_end);
-          gather_component<1>(exec, gather, begin, end, summed, sum_end);
-          gather_component<2>(exec, gather, begin, end, summed, sum_end);
+          const kernels::GridGoalAccelArgs<S>& args = gather;
+          for_each(exec, sum_end - summed, kernels::Shifted<kernels::GridLayerSum<S>>{{args}, summed});
+          for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S, true>>{{args}, begin});
           summed = sum_end;
         }
       }
@@ -623,15 +624,6 @@ class ShapeMatchingSkin {
 
   /// A fit pass of n threads (ElementFit or GridFit) with the common iteration counts, 1 to 3, as
   /// constants, so that the loop vectorises; other counts at run time.
-  /// A host's gather of component J for the points [begin, end): the layer sums of the padded
-  /// cells [summed, sum_end) that earlier blocks have not formed, then the points' accelerations.
-  template <int J, class Exec>
-  static void gather_component(const Exec& exec, const kernels::GridGoalAccel<S>& gather, index begin, index end,
-                               index summed, index sum_end) {
-    const kernels::GridGoalAccelArgs<S>& args = gather;
-    for_each(exec, sum_end - summed, kernels::Shifted<kernels::GridLayerSum<S, J>>{{args}, summed});
-    for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S, J>>{{args}, begin});
-  }
   template <template <class, int> class Fit, class Exec, class Args>
   void fit_pass(const Exec& exec, index n, const Args& fit) const {
     fit_pass<Fit>(exec, 0, n, fit);
