@@ -30,11 +30,12 @@ SINEW_HD SINEW_INLINE void quaternion_matrix(S w, S x, S y, S z, S (&r)[9]) {
 /// point. The step is computed without R: with K the symmetric 4x4 matrix for which
 /// tr(R^T A) = q^T K q (Davenport's; Horn 1987, "Closed-form solution of absolute orientation
 /// using unit quaternions", Sec. 4), p = K q gives p (x) q* = (sum_i r_i . a_i, sum_i r_i x a_i),
-/// so that, with d = |q . p| + epsilon,
-/// \f[ (d, \tfrac12 \textstyle\sum_i r_i \times a_i) \otimes q = \tfrac12 \left(K q + (2d - q \cdot K q)\, q\right),
-/// \f] the same quaternion as (1, omega / 2) q times d / 2 > 0, which the normalisation takes out: about 50 operations
-/// where forming R, the sums and the product take about 90, and one division (the normalisation's). Returns |omega|
-/// (before the turn). Branch-free, for CPU loops and GPU threads alike.
+/// so that, with d = |q . p| + epsilon and n = sum_i r_i x a_i,
+///   (d, n / 2) (x) q = (K q + (2d - q . K q) q) / 2.
+/// The step forms K q + (2d - q . K q) q, which is (1, omega / 2) (x) q times 2d > 0, and the
+/// normalisation takes the factor out: about 50 operations where forming R, the sums and the
+/// product take about 90, and one division (the normalisation's). Returns |omega| (before the
+/// turn). Branch-free, for CPU loops and GPU threads alike.
 template <class S>
 SINEW_HD SINEW_INLINE S rotation_step(const S (&a)[9], S& w, S& x, S& y, S& z) {
   // K: tr(R^T A) = A00 (ww + xx - yy - zz) + A01 2 (xy - wz) + ... (quaternion_matrix's R)
