@@ -397,8 +397,10 @@ class ShapeMatchingSkin {
 
   /// Nanoseconds of one thread per force evaluation: 35 ns a point with the general kernels, 20 with
   /// the grid kernels, the fit and the gather measured in cache here (bench_tissue, double, 1k-10k
-  /// points: 29-42 and 15-19 ns a point over this session's runs; docs/benchmarks.md). A Scene sums
-  /// it to choose serial or parallel passes.
+  /// points: 29-42 and 15-19 ns a point when it was set). A Scene sums it to choose serial or
+  /// parallel passes. The grid kernels have since become faster (9-12 ns at one rotation step), but
+  /// the skin scene's crossover still lies where 20 ns puts the threshold, at about 2.4k points
+  /// (bench_scene, "Scaling" in docs/benchmarks.md), so the estimate is kept.
   double work_ns() const { return (uses_grid() ? 20.0 : 35.0) * double(point_count()); }
 
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
