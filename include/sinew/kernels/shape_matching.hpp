@@ -434,7 +434,8 @@ struct GridEnergyTerms {
 /// is the corner with the steps one minus l's (corner l ^ 6), less W_a of the cells in which it is the low corner along
 /// a (those with s_a(l) = 1), then forms PointGoalAccel's acceleration from K_i, D_i, 1/|E_i| and 1/m_i.
 /// The sum runs by layers (grid_layer_sum): the pull V of the 2 x 2 cells at c, c + 1, c + nx,
-/// c + nx + 1 of one layer, less their W_z, which point i takes from the layers at i and i + nxy.
+/// c + nx + 1 of one layer (less their W_x and W_y), which point i takes from the layers at i and
+/// i + nxy, less the upper layer's W_z (grid_gather_component).
 template <class S>
 struct GridGoalAccelArgs {
   const S* x;
@@ -463,9 +464,9 @@ struct GridGoalAccelArgs {
 /// \f[ V_j(c) = \sum_{4} G_j - W_{x,j}(c + 1) - W_{x,j}(c + n_x + 1) - W_{y,j}(c + n_x) - W_{y,j}(c + n_x + 1), \f]
 /// G less W_x where that point steps along x into the cell and W_y where it steps along y.
 template <class S>
-SINEW_HD SINEW_INLINE S grid_layer_sum(const S* goal, index n, index nx, index c, int j) {
-  const S *G = goal + j * n, *X = goal + (3 + j) * n, *Y = goal + (6 + j) * n;
-  const index r = c + nx;
+SINEW_HD SINEW_INLINE S grid_layer_sum(const GridGoalAccelArgs<S>& a, index c, int j) {
+  const index n = a.cells, r = c + a.nx;
+  const S *G = a.goal + j * n, *X = a.goal + (3 + j) * n, *Y = a.goal + (6 + j) * n;
   return ((G[c] + G[c + 1]) + (G[r] + G[r + 1])) - ((X[c + 1] + X[r + 1]) + (Y[r] + Y[r + 1]));
 }
 
@@ -486,8 +487,7 @@ template <class S>
 struct GridLayerSum : GridGoalAccelArgs<S> {
   SINEW_HD SINEW_INLINE void operator()(index c) const {
     SINEW_UNROLL
-    for (int j = 0; j < 3; ++j)
-      this->layer[j * this->cells + c] = grid_layer_sum(this->goal, this->cells, this->nx, c, j);
+    for (int j = 0; j < 3; ++j) this->layer[j * this->cells + c] = grid_layer_sum(*this, c, j);
   }
 };
 
@@ -507,7 +507,7 @@ struct GridGoalAccel : GridGoalAccelArgs<S> {
       if constexpr (Layered) {
         v0 = a.layer[j * n + i], v1 = a.layer[j * n + i + a.nxy];
       } else {
-        v0 = grid_layer_sum(a.goal, n, a.nx, i, j), v1 = grid_layer_sum(a.goal, n, a.nx, i + a.nxy, j);
+        v0 = grid_layer_sum(a, i, j), v1 = grid_layer_sum(a, i + a.nxy, j);
       }
       store_goal_component(a, i, j, grid_gather_component(a, i, j, v0, v1));
     }

@@ -217,7 +217,9 @@ class ShapeMatchingSkin {
             fit_pass<kernels::GridFit>(exec, fitted, fit_end, fit);
           fitted = fit_end;
         }
-        if constexpr (runs_on_device_v<Exec> || Arrays::device_memory) {
+        // device memory (a device policy always has it, require_memory): one pass, as the layer
+        // planes live in host memory only (grid_goal_kernel)
+        if constexpr (Arrays::device_memory) {
           for_each(exec, end - begin, kernels::Shifted<kernels::GridGoalAccel<S>>{gather, begin});
         } else {
           // host memory: the layer sums of the cells [summed, end + nxy) that earlier blocks have
