@@ -52,6 +52,22 @@ std::vector<S> stepped(const sinew::ShapeMatchingSkin<S>& skin, int threads) {
   return qv;
 }
 
+/// A moving, noisy state of a skin's points: point i at T times its rest place plus 1 mm of
+/// noise, with a velocity of 0.1 m/s in a pattern of its own (q and v of 3 n values, in blocks).
+template <class S>
+void moving_state(const sinew::SkinSpec<S>& spec, const Eigen::Matrix<S, 3, 3>& T, std::vector<S>& q,
+                  std::vector<S>& v) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const sinew::index n = sinew::index(spec.points.size());
+  auto x = sinew::points_in_blocks(q.data(), n);
+  auto vel = sinew::points_in_blocks(v.data(), n);
+  for (sinew::index i = 0; i < n; ++i) {
+    const S t = S(i);
+    x.set(i, vec3(T * spec.points[std::size_t(i)] + S(0.001) * vec3(std::sin(t), std::cos(3 * t), std::sin(5 * t))));
+    vel.set(i, S(0.1) * vec3(std::cos(2 * t), std::sin(7 * t), std::cos(11 * t)));
+  }
+}
+
 }  // namespace
 
 TEMPLATE_TEST_CASE("ShapeMatchingSkin: a lattice at rest feels no force", "[tissue][skin]", float, double) {
@@ -158,14 +174,7 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid gather's host passes give the bi
   REQUIRE(skin.uses_axial_grid());
   const sinew::index n = skin.point_count();
   std::vector<S> q(3 * n), v(3 * n), host(3 * n), one(3 * n, S(-1));
-  auto x = sinew::points_in_blocks(q.data(), n);
-  auto vel = sinew::points_in_blocks(v.data(), n);
-  for (sinew::index i = 0; i < n; ++i) {
-    const S t = S(i);
-    x.set(i,
-          vec3(S(1.1) * spec.points[std::size_t(i)] + S(0.001) * vec3(std::sin(t), std::cos(3 * t), std::sin(5 * t))));
-    vel.set(i, S(0.1) * vec3(std::cos(2 * t), std::sin(7 * t), std::cos(11 * t)));
-  }
+  moving_state(spec, Eigen::Matrix<S, 3, 3>(S(1.1) * Eigen::Matrix<S, 3, 3>::Identity()), q, v);
   const auto cx = sinew::points_in_blocks<const S>(q.data(), n), cv = sinew::points_in_blocks<const S>(v.data(), n);
   const vec3 g(0, 0, S(-9.81));
   skin.accelerations(sinew::Serial{}, S(0), cx, cv, sinew::points_in_blocks(host.data(), n), g);
@@ -217,13 +226,8 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   general.initial_state(&root, sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
   const Eigen::Matrix<S, 3, 3> T =
       Eigen::AngleAxis<S>(S(0.7), vec3(1, 2, 3).normalized()).toRotationMatrix() * vec3(S(1.2), 1, 1).asDiagonal();
-  auto x = sinew::points_in_blocks(q.data(), n);
-  auto vel = sinew::points_in_blocks(v.data(), n);
-  for (sinew::index i = 0; i < n; ++i) {
-    const S t = S(i);
-    x.set(i, vec3(T * spec.points[i] + S(0.001) * vec3(std::sin(t), std::cos(3 * t), std::sin(5 * t))));
-    vel.set(i, S(0.1) * vec3(std::cos(2 * t), std::sin(7 * t), std::cos(11 * t)));
-  }
+  moving_state(spec, T, q, v);
+  const auto x = sinew::points_in_blocks<const S>(q.data(), n);
   const sinew::Points<const S> cx = sinew::points_in_blocks<const S>(q.data(), n),
                                cv = sinew::points_in_blocks<const S>(v.data(), n);
   const vec3 g(0, 0, S(-9.81));
