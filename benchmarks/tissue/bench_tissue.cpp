@@ -1,8 +1,10 @@
 // Tissue kernels per element: the shape-matching pass (rotation fit plus goal gather) per
-// point, with the general kernels and with the grid kernels of a box lattice, and the
-// muscle-surface update per vertex, on 1 and 2 threads.
+// point, with the general kernels and with the grid kernels of a box lattice, the grid fit alone
+// with and without subnormal numbers flushed, and the muscle-surface update per vertex, on 1 and
+// 2 threads.
 #include <sinew/sinew.hpp>
 
+#include "../peer/lattice.hpp"
 #include "../support.hpp"
 
 namespace {
@@ -100,6 +102,37 @@ void BM_SkinEnergy(benchmark::State& state) {
   sinew::bench::per_element(state, double(n));
 }
 
+/// GridFit without its flush of subnormal numbers: the same operator(), no flush_subnormals.
+template <class Fit>
+struct Unflushed {
+  Fit fit;
+  SINEW_INLINE void operator()(sinew::index p) const { fit(p); }
+};
+
+/// The grid fit alone (kernels::GridFitAxial, one rotation step, serial), ns per cell, on the
+/// states of bench_bullet's lattice of range(0) points a side after range(1) steps from rest:
+/// each evaluation fits the same points again from the last rotation. Flushed: as a host runs it,
+/// with subnormal numbers flushed to zero (detail::FlushSubnormals); not: the same fit without,
+/// which shows what subnormal numbers among the fit's intermediate values cost (docs/benchmarks.md).
+template <class T, bool Flushed>
+void BM_GridFit(benchmark::State& state) {
+  auto scene = sinew::bench::peer::sinew_scene<T>(int(state.range(0)), sinew::bench::peer::common_dt(), true);
+  for (long s = 0; s < state.range(1); ++s) scene->step();
+  const auto& skin = scene->template tissue<0>();
+  if (!skin.uses_axial_grid()) state.SkipWithError("the lattice did not take the axial grid kernels");
+  using Fit = sinew::kernels::GridFitAxial<T, 1>;
+  const Fit fit{skin.grid_fit_kernel(scene->template positions<0>(), scene->template velocities<0>())};
+  const sinew::index cells = skin.grid_fit_count();
+  for (auto _ : state) {
+    if constexpr (Flushed)
+      sinew::for_each(sinew::Serial{}, cells, fit);
+    else
+      sinew::for_each(sinew::Serial{}, cells, Unflushed<Fit>{fit});
+    benchmark::ClobberMemory();
+  }
+  sinew::bench::per_element(state, double(cells));
+}
+
 /// The surface update of `chains` muscles of 16 segments and 12 vertices per ring, ns per vertex.
 void BM_SurfaceUpdate(benchmark::State& state) {
   const int chains = int(state.range(0));
@@ -138,6 +171,8 @@ BENCHMARK_TEMPLATE(BM_ShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1
 BENCHMARK_TEMPLATE(BM_ShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_GridFit, float, false)->ArgsProduct({{10, 20}, {50, 30000}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_GridFit, float, true)->ArgsProduct({{10, 20}, {50, 30000}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SkinEnergy, double, false)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SkinEnergy, double, true)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();

@@ -12,11 +12,17 @@
 #include <sinew/exec/serial.hpp>
 
 namespace emulated {
-/// Runs i = n - 1 down to 0.
+/// Runs i = n - 1 down to 0, with subnormal numbers flushed where the kernel asks for it, as a
+/// host policy runs it (sinew::detail::FlushSubnormals): the CPU's arithmetic.
 struct Backwards {};
 template <class K>
 void for_each(const Backwards&, sinew::index n, const K& k) {
-  for (sinew::index i = n - 1; i >= 0; --i) k(i);
+  if constexpr (sinew::detail::flushes_subnormals_v<K>) {
+    const sinew::detail::FlushSubnormals flushed;
+    for (sinew::index i = n - 1; i >= 0; --i) k(i);
+  } else {
+    for (sinew::index i = n - 1; i >= 0; --i) k(i);
+  }
 }
 template <class T, class F>
 T reduce(const Backwards&, sinew::index n, T zero, const F& f) {

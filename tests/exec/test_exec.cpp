@@ -2,6 +2,7 @@
 // policy and thread count.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #if defined(_OPENMP)
@@ -12,6 +13,7 @@
 #include <sinew/exec/concept.hpp>
 #include <sinew/exec/openmp.hpp>
 #include <sinew/exec/serial.hpp>
+#include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
 
 TEMPLATE_TEST_CASE("for_each: every index is visited exactly once", "[exec]", sinew::Serial, sinew::OpenMP) {
@@ -23,6 +25,53 @@ TEMPLATE_TEST_CASE("for_each: every index is visited exactly once", "[exec]", si
     sinew::for_each(policy, n, [=](sinew::index i) { h[i] += 1; });
     CHECK(std::count(hits.begin(), hits.end(), 1) == n);
   }
+}
+
+namespace {
+/// Halves each input; a subnormal result (FLT_MIN / 2) or input is zero where the kernel asks for
+/// the flush (flush_subnormals).
+template <bool Flush>
+struct Halve {
+  static constexpr bool flush_subnormals = Flush;
+  const float* in;
+  float* out;
+  void operator()(sinew::index i) const { out[i] = in[i] * 0.5f; }
+};
+}  // namespace
+
+TEMPLATE_TEST_CASE(
+    "for_each: a kernel that asks for it runs with subnormal numbers flushed to zero, the modes restored", "[exec]",
+    sinew::Serial, sinew::OpenMP) {
+  static_assert(sinew::detail::flushes_subnormals_v<sinew::kernels::GridFit<float, 1>> &&
+                    sinew::detail::flushes_subnormals_v<sinew::kernels::ElementFit<double, 3>> &&
+                    sinew::detail::flushes_subnormals_v<sinew::kernels::Shifted<Halve<true>>> &&
+                    !sinew::detail::flushes_subnormals_v<sinew::kernels::Shifted<Halve<false>>> &&
+                    !sinew::detail::flushes_subnormals_v<sinew::kernels::GridGoalAccel<float>>,
+                "the fits ask for the flush, Shifted passes it on, the gathers do not");
+#if !defined(__SSE__)
+  WARN("the flush is x86's (MXCSR) only; not checked here");
+#else
+  // in each thread's share: the smallest normal float (halved: a subnormal), a subnormal input
+  // (taken as zero) and 1 (halved exactly)
+  const float tiny = std::numeric_limits<float>::min(), sub = tiny / 4;
+  REQUIRE(std::fpclassify(sub) == FP_SUBNORMAL);
+  const sinew::index n = 3000;
+  std::vector<float> in(static_cast<std::size_t>(n)), out(in.size(), -1.0f);
+  for (sinew::index i = 0; i < n; ++i) in[static_cast<std::size_t>(i)] = i % 3 == 0 ? tiny : i % 3 == 1 ? sub : 1.0f;
+  TestType policy{};
+  if constexpr (std::is_same_v<TestType, sinew::OpenMP>) policy.serial_below = 0, policy.threads = 2;
+  // the modes (the exception flags, bits 0 to 5, are the arithmetic's to set)
+  const auto modes = [] { return _mm_getcsr() & ~0x3Fu; };
+  const unsigned before = modes();
+  sinew::for_each(policy, n, Halve<true>{in.data(), out.data()});
+  CHECK(modes() == before);
+  for (sinew::index i = 0; i < n; ++i) CHECK(out[static_cast<std::size_t>(i)] == (i % 3 == 2 ? 0.5f : 0.0f));
+  sinew::for_each(policy, n, Halve<false>{in.data(), out.data()});
+  CHECK(modes() == before);
+  const float half_tiny = tiny / 2, half_sub = sub / 2;
+  for (sinew::index i = 0; i < n; ++i)
+    CHECK(out[static_cast<std::size_t>(i)] == (i % 3 == 0 ? half_tiny : i % 3 == 1 ? half_sub : 0.5f));
+#endif
 }
 
 TEST_CASE("reduce: bitwise equal on Serial and on 1 and 2 OpenMP threads", "[exec]") {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <type_traits>
 
 #if defined(__CUDACC__)
 /// Marks a function as callable from host and device code under nvcc; empty elsewhere.
@@ -50,5 +51,14 @@ namespace sinew {
 
 /// Signed index type for elements, points and degrees of freedom.
 using index = std::ptrdiff_t;
+
+namespace detail {
+/// Whether a kernel asks a host policy to run it with subnormal numbers flushed to zero: its static
+/// `flush_subnormals` if it has one (the rotation fits), else false (detail::FlushSubnormals).
+template <class K, class = void>
+inline constexpr bool flushes_subnormals_v = false;
+template <class K>
+inline constexpr bool flushes_subnormals_v<K, std::void_t<decltype(K::flush_subnormals)>> = K::flush_subnormals;
+}  // namespace detail
 
 }  // namespace sinew

@@ -16,6 +16,8 @@ inline constexpr int element_vertices = 8;
 /// a pass, as ShapeMatchingSkin's blocks of the grid kernels run).
 template <class K>
 struct Shifted {
+  /// The kernel's own flush_subnormals (detail::flushes_subnormals_v).
+  static constexpr bool flush_subnormals = detail::flushes_subnormals_v<K>;
   K kernel;
   index begin;
   SINEW_HD SINEW_INLINE void operator()(index i) const { kernel(begin + i); }
@@ -120,6 +122,8 @@ struct ElementFitArgs {
 
 template <class S, int FixedIterations = 0>
 struct ElementFit : ElementFitArgs<S> {
+  /// A host runs the fit with subnormal numbers flushed to zero (detail::FlushSubnormals).
+  static constexpr bool flush_subnormals = true;
   SINEW_HD SINEW_INLINE void operator()(index e) const {
     const ElementFitArgs<S>& f = *this;
     const S *rx = f.rx, *ry = f.ry, *rz = f.rz;
@@ -326,6 +330,8 @@ struct GridFitArgs {
 /// general edges take 27) and the moment matrix comes from sums over corners (no rest offsets).
 template <class S, int FixedIterations = 0, bool Axial = false>
 struct GridFit : GridFitArgs<S> {
+  /// A host runs the fit with subnormal numbers flushed to zero (detail::FlushSubnormals).
+  static constexpr bool flush_subnormals = true;
   SINEW_HD SINEW_INLINE void operator()(index p) const {
     const GridFitArgs<S>& f = *this;
     constexpr int L = element_vertices;
