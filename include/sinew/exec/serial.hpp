@@ -21,8 +21,8 @@ namespace detail {
 /// rotation fit's intermediate values pass through the subnormal numbers where a lattice's
 /// symmetry keeps a value at zero in exact arithmetic (a component shrinking each step, the
 /// differences of coordinates near zero), and each operation that meets one costs a CPU's vector
-/// unit many times its normal time (docs/benchmarks.md, "Tissue kernels": 1.7 times the fit's
-/// time in one state of a lattice).
+/// unit many times its normal time (docs/benchmarks.md, "Tissue kernels": 1.6 to 1.8 times the
+/// fit's time in one state of a lattice).
 class FlushSubnormals {
  public:
   FlushSubnormals() {
