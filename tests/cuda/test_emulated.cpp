@@ -17,12 +17,8 @@ namespace emulated {
 struct Backwards {};
 template <class K>
 void for_each(const Backwards&, sinew::index n, const K& k) {
-  if constexpr (sinew::detail::flushes_subnormals_v<K>) {
-    const sinew::detail::FlushSubnormals flushed;
-    for (sinew::index i = n - 1; i >= 0; --i) k(i);
-  } else {
-    for (sinew::index i = n - 1; i >= 0; --i) k(i);
-  }
+  [[maybe_unused]] const sinew::detail::FlushSubnormals<sinew::detail::flushes_subnormals_v<K>> modes;
+  for (sinew::index i = n - 1; i >= 0; --i) k(i);
 }
 template <class T, class F>
 T reduce(const Backwards&, sinew::index n, T zero, const F& f) {

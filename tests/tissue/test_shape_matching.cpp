@@ -227,7 +227,6 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   const Eigen::Matrix<S, 3, 3> T =
       Eigen::AngleAxis<S>(S(0.7), vec3(1, 2, 3).normalized()).toRotationMatrix() * vec3(S(1.2), 1, 1).asDiagonal();
   moving_state(spec, T, q, v);
-  const auto x = sinew::points_in_blocks<const S>(q.data(), n);
   const sinew::Points<const S> cx = sinew::points_in_blocks<const S>(q.data(), n),
                                cv = sinew::points_in_blocks<const S>(v.data(), n);
   const vec3 g(0, 0, S(-9.81));
@@ -277,12 +276,12 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
       const auto& corners = spec.elements[el];
       Eigen::Vector3d rest_c = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero();
       for (sinew::index p : corners)
-        rest_c += spec.points[std::size_t(p)].template cast<double>(), c += x.get(p).template cast<double>();
+        rest_c += spec.points[std::size_t(p)].template cast<double>(), c += cx.get(p).template cast<double>();
       rest_c /= 8, c /= 8;
       const Eigen::Matrix3d R = skin.rotation(sinew::index(el)).template cast<double>().toRotationMatrix();
       for (sinew::index p : corners) {
         const Eigen::Vector3d d =
-            c + R * (spec.points[std::size_t(p)].template cast<double>() - rest_c) - x.get(p).template cast<double>();
+            c + R * (spec.points[std::size_t(p)].template cast<double>() - rest_c) - cx.get(p).template cast<double>();
         const double w = double(spec.stiffness[el]) / count[std::size_t(p)];
         e += 0.5 * w * d.squaredNorm(), spread += w * d.norm();
       }

@@ -14,15 +14,16 @@ namespace sinew {
 struct Serial {};
 
 namespace detail {
-/// While it lives, the calling thread's x86 flush-to-zero and denormals-are-zero modes (MXCSR
-/// bits 15 and 6) are on: results below the smallest normal number (1.2e-38 in float, 2.2e-308
-/// in double) become zero, and so do such inputs. When it goes, the modes it found are restored
-/// (the exception flags stay as the work left them). Elsewhere than x86 it does nothing. A
-/// rotation fit's intermediate values pass through the subnormal numbers where a lattice's
-/// symmetry keeps a value at zero in exact arithmetic (a component shrinking each step, the
-/// differences of coordinates near zero), and each operation that meets one costs a CPU's vector
-/// unit many times its normal time (docs/benchmarks.md, "Tissue kernels": 1.6 to 1.8 times the
-/// fit's time in one state of a lattice).
+/// While it lives (On), the calling thread's x86 flush-to-zero and denormals-are-zero modes
+/// (MXCSR bits 15 and 6) are on: results below the smallest normal number (1.2e-38 in float,
+/// 2.2e-308 in double) become zero, and so do such inputs. When it goes, the modes it found are
+/// restored (the exception flags stay as the work left them). Elsewhere than x86, and where On is
+/// false, it does nothing. A rotation fit's intermediate values pass through the subnormal
+/// numbers where a lattice's symmetry keeps a value at zero in exact arithmetic (a component
+/// shrinking each step, the differences of coordinates near zero), and each operation that meets
+/// one costs a CPU's vector unit many times its normal time (docs/benchmarks.md, "Tissue kernels":
+/// 1.6 to 1.8 times the fit's time in one state of a lattice).
+template <bool On = true>
 class FlushSubnormals {
  public:
   FlushSubnormals() {
@@ -43,20 +44,16 @@ class FlushSubnormals {
  private:
   unsigned saved_ = 0;
 };
+template <>
+class FlushSubnormals<false> {};
 
 /// Runs k(i) for i in [begin, end) on the calling thread: Serial's loop, and each OpenMP thread's
 /// over its share; with subnormal numbers flushed where the kernel asks for it (flushes_subnormals_v).
 template <class Kernel>
 inline void run_range(const Kernel& k, index begin, index end) {
-  if constexpr (flushes_subnormals_v<Kernel>) {
-    if (begin >= end) return;
-    const FlushSubnormals flushed;
-    SINEW_SIMD_LOOP
-    for (index i = begin; i < end; ++i) k(i);
-  } else {
-    SINEW_SIMD_LOOP
-    for (index i = begin; i < end; ++i) k(i);
-  }
+  [[maybe_unused]] const FlushSubnormals<flushes_subnormals_v<Kernel>> modes;
+  SINEW_SIMD_LOOP
+  for (index i = begin; i < end; ++i) k(i);
 }
 }  // namespace detail
 
