@@ -18,6 +18,7 @@ set(SINEW_TEST_SOURCES
   model/test_knee.cpp
   model/test_polygons.cpp
   model/test_slices_model.cpp
+  scene/test_allocation.cpp
   scene/test_scene.cpp
   scene/test_stability.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)

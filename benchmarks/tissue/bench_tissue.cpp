@@ -173,6 +173,9 @@ BENCHMARK_TEMPLATE(BM_GridShapeMatching, double)->ArgsProduct({{10, 22, 47, 100}
 BENCHMARK_TEMPLATE(BM_GridShapeMatching, float)->ArgsProduct({{10, 22, 47, 100}, {1, 2}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridFit, float, false)->ArgsProduct({{10, 20}, {50, 30000}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_GridFit, float, true)->ArgsProduct({{10, 20}, {50, 30000}})->UseRealTime();
+// lattices of 16 and 32 points a side beside their neighbours: the cell planes' stride
+// (ShapeMatchingSkin::grid_plane_stride; docs/benchmarks.md, "Power-of-two lattices")
+BENCHMARK_TEMPLATE(BM_GridFit, float, true)->ArgsProduct({{15, 16, 17, 31, 32, 33}, {50}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SkinEnergy, double, false)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
 BENCHMARK_TEMPLATE(BM_SkinEnergy, double, true)->ArgsProduct({{10, 22, 47}, {1}})->UseRealTime();
 BENCHMARK(BM_SurfaceUpdate)->Arg(16)->Arg(256)->Arg(4096)->UseRealTime();

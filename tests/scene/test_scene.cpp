@@ -179,6 +179,35 @@ TEST_CASE("Scene: the same stiff chain is stable at a step below 2/w", "[scene][
   CHECK_NOTHROW(scene.advance(1.0));
 }
 
+TEST_CASE("Scene: the current poses follow the joints in a scene without muscles or a collision rule", "[scene]") {
+  // a skin and a leg, the knee turning at 2 rad/s: no tissue follows the step (no muscle
+  // surfaces) and no rule runs, yet current_poses() (which the recording draws the bones from)
+  // must be the poses of the state after each step, as poses() forms them from it
+  const auto leg = sinew::model::leg_skeleton<S>();
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-3;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>> scene(
+      leg, o, sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(3, 3, 3, 0.01, 100, 0.1, 0.001)));
+  const sinew::index knee = scene.skeleton().joint_index("knee");
+  const sinew::index knee_dof = scene.dof_count() - leg.dof_count() + scene.skeleton().joint_dof(knee);
+  scene.state().v[knee_dof] = 2;
+  scene.reset_energy_reference();
+  const S angle0 = scene.joint_angle(knee);
+  for (int k = 0; k < 20; ++k) {
+    scene.step();
+    const auto now = scene.poses();
+    REQUIRE(now.size() == scene.current_poses().size());
+    for (std::size_t b = 0; b < now.size(); ++b) {
+      INFO("step " << k + 1 << ", bone " << b);
+      CHECK(scene.current_poses()[b].R == now[b].R);
+      CHECK(scene.current_poses()[b].origin == now[b].origin);
+      CHECK(scene.current_poses()[b].omega == now[b].omega);
+    }
+  }
+  // 20 ms at about 2 rad/s: the knee turned by about 0.04 rad
+  CHECK(std::abs(scene.joint_angle(knee) - angle0) > 0.02);
+}
+
 TEST_CASE("Scene: bad options are rejected with a message that names them", "[scene][input]") {
   CHECK_THROWS_WITH(knee_scene<sinew::RK4>(0.0), Catch::Contains("dt must be > 0"));
   CHECK_THROWS_WITH(knee_scene<sinew::RK4>(-1e-3), Catch::Contains("dt must be > 0"));

@@ -1,5 +1,6 @@
 // ShapeMatchingSkin: a lattice at rest stays at rest, a rigid motion gives no force, a
 // stretched lattice returns to its rest shape, and 1 and 2 threads give the same bits.
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -200,8 +201,11 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
   // axis-aligned (GridFitAxial) or sheared and turned (GridFit: the grid takes any rest offsets
   // that every cell shares, the cells' edges then along no axis).
   const bool turned = GENERATE(false, true);
+  // 8 x 8 x 2: its padded cells, 64 (2 + 2), fill 16 cache lines of floats and 32 of doubles, so
+  // that the cell planes' stride takes a line more (ShapeMatchingSkin::grid_plane_stride)
+  const auto dims = GENERATE(std::array<int, 3>{7, 5, 4}, std::array<int, 3>{8, 8, 2});
   sinew::SkinSpec<S> spec =
-      sinew::model::box_lattice<S>(7, 5, 4, S(0.01), 1, 0, S(0.002), vec3(S(0.3), S(-0.2), S(0.1)));
+      sinew::model::box_lattice<S>(dims[0], dims[1], dims[2], S(0.01), 1, 0, S(0.002), vec3(S(0.3), S(-0.2), S(0.1)));
   if (turned) {
     Eigen::Matrix<S, 3, 3> shear = Eigen::Matrix<S, 3, 3>::Identity();
     shear(0, 1) = S(0.3), shear(1, 2) = S(-0.2);
@@ -296,6 +300,35 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
     CHECK(e > 0);
     CHECK(std::abs(got - e) <= 16 * eps * double(X) * spread + 64 * eps * e);
   }
+}
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cell planes are whole cache lines apart, not a multiple of 8",
+                   "[tissue][skin]", float, double) {
+  using S = TestType;
+  using Skin = sinew::ShapeMatchingSkin<S>;
+  constexpr sinew::index line = 64 / sizeof(S);
+  // every count of cells: whole lines, at most one line more than the cells need, a line count
+  // that is not a multiple of 8 (then the planes of one array fall into 16 or more of the 64 sets
+  // that the address modulo 4 KiB picks)
+  for (sinew::index cells = 1; cells <= 20000; ++cells) {
+    const sinew::index stride = Skin::grid_plane_stride(cells);
+    INFO("cells " << cells << ", stride " << stride);
+    REQUIRE(stride % line == 0);
+    REQUIRE(stride >= cells);
+    REQUIRE(stride - cells < 2 * line);
+    REQUIRE((stride / line) % 8 != 0);
+    if (((cells + line - 1) / line) % 8 != 0) REQUIRE(stride - cells < line);  // padded only where needed
+  }
+  // a 16^3 lattice's 16^2 (16 + 2) cells are 288 lines of floats and 576 of doubles, a multiple of
+  // 32: its kernels take the padded stride
+  const Skin skin(box<S>(16, 16, 16, S(0.01), 100, 0));
+  REQUIRE(skin.uses_grid());
+  const sinew::index n = skin.point_count(), padded = 16 * 16 * 18;
+  std::vector<S> q(3 * n), v(3 * n);
+  const auto fit = skin.grid_fit_kernel(sinew::points_in_blocks<const S>(q.data(), n),
+                                        sinew::points_in_blocks<const S>(v.data(), n));
+  CHECK(fit.cells == padded + line);
+  CHECK(fit.cells == Skin::grid_plane_stride(padded));
 }
 
 TEST_CASE("ShapeMatchingSkin: the grid kernels take box lattices only", "[tissue][skin]") {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstddef>
 #include <type_traits>
 #include <vector>
 
@@ -95,6 +96,10 @@ struct ClosestPointProjection {
     int age = -1;            ///< steps since the bounds were taken; < 0: not yet
     S drift = 0;             ///< the largest move of a muscle vertex, axis point or capsule end since [m]
     S muscle_drift = 0;      ///< the same for the muscles alone [m]
+    // the step's lists of capsules and surfaces, kept so that a step allocates nothing (each
+    // step sets them anew before it reads them)
+    std::vector<detail::CapsuleView<S>> capsules;
+    std::vector<detail::MeshView<S>> meshes;
   };
 
   template <class Scene>
@@ -105,9 +110,10 @@ struct ClosestPointProjection {
     using S = typename Scene::scalar;
     using vec3 = Eigen::Matrix<S, 3, 1>;
     const S off = S(offset);
-    const auto capsules = detail::bone_capsules(scene);
+    detail::bone_capsules(scene, st.capsules);
+    const auto& capsules = st.capsules;
     // muscle axis points out of the bones, then the surfaces follow the moved axes
-    std::vector<detail::MeshView<S>> meshes;
+    std::size_t mesh_count = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
         const S* inv = t.inverse_mass().data();
@@ -117,9 +123,11 @@ struct ClosestPointProjection {
           // the scene rebuilt the surfaces after the step; again where an axis point moved
           if (moved) detail::update_surface(t, m, scene.current_poses().data(), Points<const S>(x));
         }
-        detail::append_meshes(t, Points<const S>(x), Points<const S>(v), meshes);
+        detail::list_meshes(t, Points<const S>(x), Points<const S>(v), st.meshes, mesh_count);
       }
     });
+    st.meshes.erase(st.meshes.begin() + std::ptrdiff_t(mesh_count), st.meshes.end());
+    const auto& meshes = st.meshes;
     // how far the muscles moved since the bounds were taken; new bounds when they are old
     index fat_points = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S>) {

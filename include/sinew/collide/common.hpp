@@ -147,11 +147,12 @@ struct FlatCapsule {
   SINEW_HD Eigen::Matrix<S, 3, 1> end_b() const { return {b[0], b[1], b[2]}; }
 };
 
-/// The bones' capsules at the scene's current poses.
+/// The bones' capsules at the scene's current poses, into `capsules` (cleared first; a vector
+/// kept from an earlier call keeps its memory, so that a rule's step allocates nothing).
 template <class Scene>
-std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scene) {
+void bone_capsules(const Scene& scene, std::vector<CapsuleView<typename Scene::scalar>>& capsules) {
   using S = typename Scene::scalar;
-  std::vector<CapsuleView<S>> capsules;
+  capsules.clear();
   const auto& poses = scene.current_poses();
   for (index b = 0; b < scene.skeleton().bone_count(); ++b) {
     const BoneSpec<S>& bone = scene.skeleton().bone(b);
@@ -159,6 +160,12 @@ std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scen
       capsules.push_back(
           {poses[b].point(bone.capsule_a), poses[b].point(bone.capsule_b), bone.capsule_radius, &poses[b]});
   }
+}
+/// The same as a new vector.
+template <class Scene>
+std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scene) {
+  std::vector<CapsuleView<typename Scene::scalar>> capsules;
+  bone_capsules(scene, capsules);
   return capsules;
 }
 
@@ -197,37 +204,44 @@ SINEW_HD void slab_bounds(Points<const S> v, index v0, index K, Points<const S> 
   radius2 = max_hd(ring_radius2(v, v0 + r * K, K, axis.get(r)), ring_radius2(v, v0 + (r + 1) * K, K, axis.get(r + 1)));
 }
 
-/// Appends the closed surfaces of a muscle tissue `t` (axis positions x, velocities v) to meshes.
+/// Sets meshes[n], meshes[n + 1], ... to the closed surfaces of a muscle tissue `t` (axis
+/// positions x, velocities v) and advances n past them. Entries that `meshes` already holds (a
+/// vector kept from an earlier step) are overwritten in place, their slab lists keeping their
+/// memory, so that listing the same surfaces again allocates nothing.
 template <class T, class S>
-void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector<MeshView<S>>& meshes) {
+void list_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector<MeshView<S>>& meshes, std::size_t& n) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const auto* surf = t.surface();
   if (surf == nullptr) return;
   for (index m = 0; m < surf->muscle_count(); ++m) {
-    const index f = surf->chain(m).first, n = surf->chain(m).segments + 1;
-    MeshView<S> mv{surf->vertices(),
-                   surf->triangles().data(),
-                   surf->first_triangle(m),
-                   surf->first_triangle(m + 1),
-                   vec3::Zero(),
-                   vec3::Zero(),
-                   x.sub(f, n),
-                   v.sub(f, n),
-                   {}};
+    const index f = surf->chain(m).first, rings = surf->chain(m).segments + 1;
+    if (n == meshes.size()) meshes.emplace_back();
+    MeshView<S>& mv = meshes[n++];
+    mv.vertices = surf->vertices();
+    mv.triangles = surf->triangles().data();
+    mv.first_triangle = surf->first_triangle(m), mv.last_triangle = surf->first_triangle(m + 1);
+    mv.axis = x.sub(f, rings), mv.axis_velocity = v.sub(f, rings);
     mv.first_vertex = surf->first_vertex(m);
     mv.last_vertex = surf->first_vertex(m + 1);
     mv.first_axis_point = f;
     mv.ring_vertices = surf->ring_vertices(m);
     vertex_box(mv.vertices, mv.first_vertex, mv.last_vertex, mv.lo, mv.hi);
-    for (index r = 0; r + 1 < n; ++r) {
+    mv.slabs.clear(), mv.slab_radius2.clear();
+    for (index r = 0; r + 1 < rings; ++r) {
       vec3 lo, hi;
       S r2;
       slab_bounds(mv.vertices, mv.first_vertex, mv.ring_vertices, mv.axis, r, lo, hi, r2);
       mv.slabs.push_back({lo, hi});
       mv.slab_radius2.push_back(r2);
     }
-    meshes.push_back(std::move(mv));
   }
+}
+
+/// Appends the closed surfaces of a muscle tissue `t` (axis positions x, velocities v) to meshes.
+template <class T, class S>
+void append_meshes(const T& t, Points<const S> x, Points<const S> v, std::vector<MeshView<S>>& meshes) {
+  std::size_t n = meshes.size();
+  list_meshes(t, x, v, meshes, n);
 }
 
 /// Winding number of p with respect to slab r of a muscle surface (the closed surface of its

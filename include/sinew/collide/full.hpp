@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <type_traits>
 #include <vector>
 
@@ -49,6 +50,15 @@ struct FullCollision {
     bool persistent;     ///< also in contact with that muscle at the previous step
   };
 
+  /// A ring of muscle axis point a whose deepest vertex lies `depth` inside another muscle (its
+  /// axis point b nearest), to be pushed out along that muscle's normal n.
+  template <class S>
+  struct MusclePush {
+    index a, b;
+    S depth;
+    Eigen::Matrix<S, 3, 1> n;
+  };
+
   /// What the rule keeps between steps.
   template <class S>
   struct State {
@@ -59,6 +69,12 @@ struct FullCollision {
     std::vector<index> first_triangle;             ///< per muscle: its first triangle in the hash
     SpatialHash<S> hash;
     index muscle_contacts = 0;  ///< rings moved out of bones and muscle pairs pushed apart, last step
+    // the step's lists of capsules and surfaces (of all muscles, and of one tissue's), kept so that
+    // a step allocates nothing (each step sets them anew before it reads them)
+    std::vector<detail::CapsuleView<S>> capsules;
+    std::vector<detail::MeshView<S>> meshes, own;
+    std::vector<Eigen::Matrix<S, 3, 1>> triangle_lo, triangle_hi;  ///< the hash's boxes
+    std::vector<MusclePush<S>> pushes;                             ///< muscles_apart's list
   };
 
   /// Before the integrator: remembers where every fat point and surface vertex starts.
@@ -79,8 +95,9 @@ struct FullCollision {
   void resolve(Scene& scene, State<typename Scene::scalar>& st) const {
     using S = typename Scene::scalar;
     const S off = S(offset);
-    const auto capsules = detail::bone_capsules(scene);
-    std::vector<detail::MeshView<S>> meshes;
+    detail::bone_capsules(scene, st.capsules);
+    const auto& capsules = st.capsules;
+    std::size_t mesh_count = 0;
     st.muscle_contacts = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
@@ -88,16 +105,19 @@ struct FullCollision {
         for (int pass = 0; pass < muscle_passes; ++pass) {
           const index out = muscles_out_of_bones(t, capsules, x, v);
           if (out > 0) t.after_step(scene.current_poses().data(), Points<const S>(x));
-          std::vector<detail::MeshView<S>> own;
-          detail::append_meshes(t, Points<const S>(x), Points<const S>(v), own);
-          const index apart = muscles_apart(t, own, x, v);
+          std::size_t own_count = 0;
+          detail::list_meshes(t, Points<const S>(x), Points<const S>(v), st.own, own_count);
+          st.own.erase(st.own.begin() + std::ptrdiff_t(own_count), st.own.end());
+          const index apart = muscles_apart(t, st.own, x, v, st);
           if (apart > 0) t.after_step(scene.current_poses().data(), Points<const S>(x));
           st.muscle_contacts += out + apart;
           if (out + apart == 0) break;
         }
-        detail::append_meshes(t, Points<const S>(x), Points<const S>(v), meshes);
+        detail::list_meshes(t, Points<const S>(x), Points<const S>(v), st.meshes, mesh_count);
       }
     });
+    st.meshes.erase(st.meshes.begin() + std::ptrdiff_t(mesh_count), st.meshes.end());
+    const auto& meshes = st.meshes;
     st.contacts.clear();
     std::swap(st.touching_before, st.touching);
     st.touching.clear();
@@ -202,18 +222,16 @@ struct FullCollision {
   /// points apart (the vertex's ring's and the other muscle's nearest), shared by inverse mass.
   /// Returns the number of pairs moved.
   template <class T, class S>
-  index muscles_apart(T& t, const std::vector<detail::MeshView<S>>& meshes, Points<S> x, Points<S> v) const {
+  index muscles_apart(T& t, const std::vector<detail::MeshView<S>>& meshes, Points<S> x, Points<S> v,
+                      State<S>& st) const {
     using vec3 = Eigen::Matrix<S, 3, 1>;
     const S* inv = t.inverse_mass().data();
     auto overlap = [](const detail::MeshView<S>& a, const detail::MeshView<S>& b) {
       return (a.lo.array() <= b.hi.array()).all() && (b.lo.array() <= a.hi.array()).all();
     };
-    struct Push {
-      index a, b;
-      S depth;
-      vec3 n;
-    };
-    std::vector<Push> pushes;
+    using Push = MusclePush<S>;
+    std::vector<Push>& pushes = st.pushes;
+    pushes.clear();
     for (const auto& A : meshes)
       for (const auto& B : meshes) {
         if (&A == &B || !overlap(A, B)) continue;
@@ -252,7 +270,8 @@ struct FullCollision {
   template <class S>
   static void build_hash(const std::vector<detail::MeshView<S>>& meshes, State<S>& st) {
     using vec3 = Eigen::Matrix<S, 3, 1>;
-    std::vector<vec3> lo, hi;
+    std::vector<vec3>&lo = st.triangle_lo, &hi = st.triangle_hi;
+    lo.clear(), hi.clear();
     S edges = 0;
     index count = 0;
     st.first_triangle.assign(1, 0);

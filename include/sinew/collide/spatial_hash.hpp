@@ -33,9 +33,9 @@ class SpatialHash {
     for (std::size_t b = 0; b < lo.size(); ++b) cells(lo[b], hi[b], [&](std::size_t h) { ++start_[h + 1]; });
     for (std::size_t h = 0; h < size; ++h) start_[h + 1] += start_[h];
     items_.resize(start_[size]);
-    std::vector<index> fill(start_.begin(), start_.end() - 1);
+    fill_.assign(start_.begin(), start_.end() - 1);
     for (std::size_t b = 0; b < lo.size(); ++b)
-      cells(lo[b], hi[b], [&](std::size_t h) { items_[static_cast<std::size_t>(fill[h]++)] = static_cast<index>(b); });
+      cells(lo[b], hi[b], [&](std::size_t h) { items_[static_cast<std::size_t>(fill_[h]++)] = static_cast<index>(b); });
     seen_.assign(lo.size(), 0);
     stamp_ = 0;
   }
@@ -87,6 +87,7 @@ class SpatialHash {
   S cell_ = 1;
   std::size_t mask_ = 0;
   std::vector<index> start_, items_;
+  std::vector<index> fill_;  ///< build()'s next free slot per cell, kept for the next build's memory
   std::vector<unsigned> seen_;
   unsigned stamp_ = 0;
 };

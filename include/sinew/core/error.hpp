@@ -50,6 +50,11 @@ namespace detail {
 inline void require(bool ok, const std::string& message) {
   if (!ok) throw InvalidInput("sinew: " + message);
 }
+/// The same for a fixed message, which becomes a string only on failure (a literal longer than
+/// std::string's small buffer would be allocated at every call).
+inline void require(bool ok, const char* message) {
+  if (!ok) throw InvalidInput(std::string("sinew: ") + message);
+}
 
 /// Throws InvalidInput with the message `make()` builds; the message is built only on failure
 /// (for checks inside loops over many elements).

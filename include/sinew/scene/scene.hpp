@@ -265,16 +265,16 @@ class BasicScene {
     if constexpr (collision_stateful) collision_.begin_step(*this, collision_state_);
     integrator_.step(*this, integrator_exec(), time_, options_.dt,
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
-    // derived geometry (muscle surfaces) follows the new state, then the collision rule
-    if constexpr ((detail::has_after_step<Tissues>::value || ...) || Collision::active) follow_state();
+    // the bone poses and derived geometry (muscle surfaces) follow the new state, then the collision rule
+    follow_state();
     const bool checked = options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0;
     std::optional<SceneEnergy<S>> after;  // the energy after the rule, where the step is checked
     if constexpr (Collision::active)
       after = detail::resolve_measured(
-          checked, bound_, [&] { return energy(); }, [&] { resolve_collisions(); });
+          checked, bound_, [&] { return energy_at(current_poses_.data()); }, [&] { resolve_collisions(); });
     time_ += options_.dt;
     ++steps_;
-    if (checked) check(after ? *after : energy());
+    if (checked) check(after ? *after : energy_at(current_poses_.data()));
   }
 
   /// Replaces the state with n = dof_count() positions q and velocities v (a state stepped
@@ -375,17 +375,8 @@ class BasicScene {
 
   /// Energy of the scene now, with the active work done since the start.
   SceneEnergy<S> energy() const {
-    SceneEnergy<S> e;
     const std::vector<Pose<S>> p = poses();
-    const SkeletonEnergy<S> sk = skeleton_.energy(p.data(), joints_q(), options_.gravity);
-    e.kinetic = sk.kinetic;
-    e.gravity = sk.gravity;
-    e.limits = sk.limits;
-    for_each_tissue([&](const auto& t, std::size_t i) {
-      e.add(t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity));
-    });
-    e.active_work = bound_.active_work;
-    return e;
+    return energy_at(p.data());
   }
   /// Takes the current state as the start of the energy bound. Call it after changing the
   /// state by hand (state(), visit_tissues), which the bound cannot tell from a blow-up.
@@ -492,6 +483,21 @@ class BasicScene {
       if constexpr (detail::has_energy_scale<std::decay_t<decltype(t)>>::value) e += t.energy_scale();
     });
     return e > 0 ? e : S(1);
+  }
+
+  /// energy() with the bone poses `p` of the current state (the step's check takes current_poses_,
+  /// which follow_state() has just set, so that it allocates nothing).
+  SceneEnergy<S> energy_at(const Pose<S>* p) const {
+    SceneEnergy<S> e;
+    const SkeletonEnergy<S> sk = skeleton_.energy(p, joints_q(), options_.gravity);
+    e.kinetic = sk.kinetic;
+    e.gravity = sk.gravity;
+    e.limits = sk.limits;
+    for_each_tissue([&](const auto& t, std::size_t i) {
+      e.add(t.energy(exec_, points(q_.data(), i), points(v_.data(), i), options_.gravity));
+    });
+    e.active_work = bound_.active_work;
+    return e;
   }
 
   /// The bone poses and the tissues' derived geometry (muscle surfaces) follow the state.

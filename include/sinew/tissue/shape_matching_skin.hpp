@@ -302,6 +302,20 @@ class ShapeMatchingSkin {
   /// for a skin that does not use the grid kernels.
   index grid_fit_count() const { return uses_grid() ? grid_nxy_ * (point_count() / grid_nxy_ - 1) - grid_nx_ - 1 : 0; }
 
+  /// The stride of the cell arrays' planes (the fit's 12 goal and 4 rotation planes, the 3 layer
+  /// planes) for `cells` padded cells: whole 64-byte cache lines, one more where their count k is a
+  /// multiple of 8. The L1 data cache of current x86 cores has 64 sets of 64-byte lines, indexed by
+  /// the address modulo 4 KiB, and the planes of one array fall at one cell into 64 / gcd(k, 64) of
+  /// them: a stride of whole 4 KiB pages (k a multiple of 64, a 32^3 lattice's) put all 12 goal
+  /// planes' lines into one 8-way set (docs/benchmarks.md, "Power-of-two lattices"); with k not a
+  /// multiple of 8 they spread over 16 sets or more.
+  static index grid_plane_stride(index cells) {
+    constexpr index line = index(64 / sizeof(S));
+    index lines = (cells + line - 1) / line;
+    if (lines % 8 == 0) ++lines;
+    return lines * line;
+  }
+
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
     return goal_kernel(HostArrays{}, x, v, a, g);
   }
@@ -516,10 +530,13 @@ class ShapeMatchingSkin {
                   "(Cuda) with HostArrays; pass a mirror of them in device memory (DeviceArrays, or a DeviceScene)");
   }
 
+  // every force evaluation passes here twice: the message is built only on failure (building it
+  // each time cost 3.5 % of a 1k-point lattice's step, perf)
   void require_kernels(bool grid) const {
-    detail::require(uses_grid() == grid, "skin '" + spec_.name + "': it runs the " +
-                                             (uses_grid() ? "grid" : "general") + " kernels, not the " +
-                                             (grid ? "grid" : "general") + " ones (SkinSpec::grid_kernels)");
+    detail::require_lazy(uses_grid() == grid, [&] {
+      return "skin '" + spec_.name + "': it runs the " + (uses_grid() ? "grid" : "general") + " kernels, not the " +
+             (grid ? "grid" : "general") + " ones (SkinSpec::grid_kernels)";
+    });
   }
 
   /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
@@ -567,7 +584,7 @@ class ShapeMatchingSkin {
       if (!kernels::grid_step_z(l)) r -= edge[2];
       if ((r - offset(l)).cwiseAbs().maxCoeff() > tol) return false;
     }
-    grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = nxy * (nz + 2);
+    grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = grid_plane_stride(nxy * (nz + 2));
     for (int l = 0; l < nv; ++l) {
       const vec3 r = offset(l);
       grid_rx_[l] = r.x(), grid_ry_[l] = r.y(), grid_rz_[l] = r.z();

@@ -151,9 +151,12 @@ class SpringMuscle {
 
   /// Sets the activation of muscle m; a must lie in [0, 1].
   void set_activation(index m, S a) {
-    detail::require(m >= 0 && m < muscle_count(), "set_activation: no muscle " + std::to_string(m));
-    detail::require(a >= 0 && a <= 1,
-                    "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a));
+    // a controller calls this every step: the messages are built only on failure
+    detail::require_lazy(m >= 0 && m < muscle_count(),
+                         [&] { return "set_activation: no muscle " + std::to_string(m); });
+    detail::require_lazy(a >= 0 && a <= 1, [&] {
+      return "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a);
+    });
     activation_[static_cast<std::size_t>(m)] = a;
     update_springs(m);
   }
