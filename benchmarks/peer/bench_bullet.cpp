@@ -6,8 +6,8 @@
 // Bullet: the same nodes and masses, a link along every lattice edge (kLST = 1, one position
 // iteration), pose matching on (kMT = 0.2; Bullet's pose matching is one global shape match of
 // the whole body, not one per element), its collisions off. ns per node per step, and each
-// one's largest stable dt found by bisection.
-//   bench_bullet [--stability]    (--stability: the bisected dt only)
+// one's largest stable dt found by bisection, with the answer each gives at a range of dt.
+//   bench_bullet [--stability]    (--stability: the stable dt and the answers by dt only)
 #include <benchmark/benchmark.h>
 
 #include <BulletSoftBody/btSoftBody.h>
@@ -153,7 +153,11 @@ void stability() {
     for (long k = 0; k < long(std::ceil(2 / dt)); ++k) scene->step();
     const auto x = scene->template positions<0>();
     double w = 0;
-    for (sinew::index i = 0; i < x.size; ++i) w = std::max(w, (x.get(i) - rest.points[std::size_t(i)]).norm());
+    for (sinew::index i = 0; i < x.size; ++i) {
+      const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
+      if (!std::isfinite(d)) return double(INFINITY);  // a blow-up (std::max would drop a NaN)
+      w = std::max(w, d);
+    }
     return w;
   };
   auto bullet_sag = [&](double dt) {
@@ -165,6 +169,25 @@ void stability() {
       "largest displacement after 2 s: sinew %.2f mm at dt %.3e s; Bullet %.2f mm at dt %.3e s, %.2f mm at "
       "dt %.3e s\n",
       1e3 * sinew_sag(common_dt()), common_dt(), 1e3 * bullet_sag(common_dt()), common_dt(), 1e3 * bullet_sag(b), b);
+  // stable is not the same as right: the answer (that displacement) at each dt against the same
+  // engine's answer at dt = 1e-4 s, within 10 % or not. A position projection with one iteration
+  // grows softer as its step grows, so it stays bounded where the answer has gone
+  const double ref_dt = 1e-4, s_ref = sinew_sag(ref_dt), b_ref = bullet_sag(ref_dt);
+  auto cell = [](double got, double ref) {
+    char out[64];
+    if (!std::isfinite(got) || got > 1)
+      std::snprintf(out, sizeof out, "unstable");
+    else
+      std::snprintf(out, sizeof out, "%.3g mm (%s)", 1e3 * got,
+                    std::abs(got - ref) <= 0.1 * ref ? "within 10 %" : "off");
+    return std::string(out);
+  };
+  std::printf(
+      "\nlargest displacement after 2 s, against each engine's own at dt = %.0e s (sinew %.3g mm, Bullet %.3g mm):\n\n",
+      ref_dt, 1e3 * s_ref, 1e3 * b_ref);
+  std::printf("| dt [s] | sinew | Bullet |\n| ---: | ---: | ---: |\n");
+  for (const double dt : {3e-4, 1e-3, common_dt(), 1.5e-3, 1.8e-3, 3e-3, 1e-2, 2e-2, 5e-2})
+    std::printf("| %.3g | %s | %s |\n", dt, cell(sinew_sag(dt), s_ref).c_str(), cell(bullet_sag(dt), b_ref).c_str());
 }
 
 }  // namespace
