@@ -106,7 +106,7 @@ long knee_allocations() {
   using S = double;
   auto model = sinew::model::knee_model<S>();
   sinew::SceneOptions<S> o;
-  o.dt = 2e-4;
+  o.dt = 5e-5;  // explicit Euler's step too (the knee's is stable below about 1e-4 s)
   o.check_interval = 10;
   sinew::Scene<Integrator, Rule, sinew::Serial, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
       model.skeleton, o, model.muscles, model.fat);
@@ -122,7 +122,7 @@ long knee_allocations() {
 }
 
 TEMPLATE_TEST_CASE("allocation: the knee flexion's steps allocate nothing", "[scene][allocation]",
-                   sinew::SemiImplicitEuler, sinew::VelocityVerlet, sinew::RK4) {
+                   sinew::SemiImplicitEuler, sinew::ExplicitEuler, sinew::VelocityVerlet, sinew::RK4) {
   CHECK(knee_allocations<TestType, sinew::ClosestPointProjection>() == 0);  // the main job's rule
   CHECK(knee_allocations<TestType, sinew::FullCollision>() == 0);
 }
