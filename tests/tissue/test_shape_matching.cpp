@@ -444,3 +444,53 @@ TEST_CASE("ShapeMatchingSkin: quality counts volume ratios and inverted elements
   CHECK(quality.inverted >= 1);
   CHECK(quality.worst_volume_ratio < 0.512);
 }
+
+TEST_CASE("BoneAttachments: a pass a run gives each entry's pose to the bit, as one pass over the entries does",
+          "[tissue][skin]") {
+  using S = double;
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  // three moving bones
+  std::vector<sinew::Pose<S>> poses(3);
+  for (int b = 0; b < 3; ++b) {
+    poses[std::size_t(b)].R = Eigen::AngleAxis<S>(0.3 + b, vec3(1, b, 2).normalized()).toRotationMatrix();
+    poses[std::size_t(b)].origin = vec3(0.1 * b, -0.2, 0.05 * b);
+    poses[std::size_t(b)].omega = vec3(1, -2, 0.5 * b);
+    poses[std::size_t(b)].velocity = vec3(0.3, 0.1 * b, -0.4);
+  }
+  // lists of 1, 3, 4 and 5 runs (bone, first point, count): the last has more than max_run_passes
+  using Runs = std::vector<std::array<sinew::index, 3>>;
+  const Runs lists[] = {{{1, 0, 10}},
+                        {{1, 0, 10}, {2, 20, 5}, {1, 30, 1}},
+                        {{1, 0, 10}, {2, 20, 5}, {1, 30, 1}, {2, 31, 3}},
+                        {{1, 0, 10}, {2, 20, 5}, {1, 30, 1}, {2, 31, 3}, {0, 34, 2}}};
+  const sinew::index n = 40;
+  for (const Runs& runs : lists) {
+    sinew::BoneAttachments<S> list;
+    for (const auto& [bone, first, count] : runs)
+      for (sinew::index k = 0; k < count; ++k)
+        list.add(first + k, bone, vec3(0.01 * S(first + k), std::sin(S(k)), -0.02 * S(bone)));
+    INFO(runs.size() << " runs");
+    REQUIRE(list.runs().size() == runs.size());
+    // each entry's point at its bone's pose, the others untouched (a sentinel)
+    auto moved = [&](auto&& apply_on) {
+      std::vector<S> q(3 * n, S(7)), v(3 * n, S(7));
+      apply_on(sinew::points_in_blocks(q.data(), n), sinew::points_in_blocks(v.data(), n));
+      q.insert(q.end(), v.begin(), v.end());
+      return q;
+    };
+    std::vector<S> expected(6 * n, S(7));
+    for (sinew::index j = 0; j < list.size(); ++j) {
+      const sinew::Pose<S>& pose = poses[std::size_t(list.bone(j))];
+      const vec3 w = pose.point(list.local(j)), u = pose.point_velocity(w);
+      for (int c = 0; c < 3; ++c)
+        expected[std::size_t(c * n + list.point(j))] = w(c),
+                                     expected[std::size_t(3 * n + c * n + list.point(j))] = u(c);
+    }
+    const auto serial = moved([&](auto x, auto v) { list.apply(sinew::Serial{}, poses.data(), x, v); });
+    const auto threads = moved([&](auto x, auto v) { list.apply(sinew::OpenMP{0, 2, 0}, poses.data(), x, v); });
+    const auto each = moved([&](auto x, auto v) { list.apply_each(sinew::Serial{}, poses.data(), x, v); });
+    CHECK(std::memcmp(serial.data(), expected.data(), expected.size() * sizeof(S)) == 0);
+    CHECK(std::memcmp(threads.data(), expected.data(), expected.size() * sizeof(S)) == 0);
+    CHECK(std::memcmp(each.data(), expected.data(), expected.size() * sizeof(S)) == 0);
+  }
+}

@@ -34,6 +34,25 @@ struct MoveAttached {
     v.set(point[j], pose.point_velocity(w));
   }
 };
+
+/// MoveAttached for a run of entries that share bone `bone` and whose points follow one another:
+/// entry j of the run is point `first + j`, at `local[3 j..3 j + 2]` (the run's part of the list).
+/// The same arithmetic; the pose is the same for every entry and the stores are contiguous, so
+/// that a CPU loop vectorises it (MoveAttached's gather of a pose through the entry's bone does not).
+template <class S>
+struct MoveAttachedRun {
+  const Pose<S>* poses;
+  index bone, first;
+  const S* local;
+  Points<S> x, v;
+  SINEW_HD void operator()(index j) const {
+    const Pose<S>& pose = poses[bone];
+    const Eigen::Matrix<S, 3, 1> w =
+        pose.point(Eigen::Matrix<S, 3, 1>(local[3 * j], local[3 * j + 1], local[3 * j + 2]));
+    x.set(first + j, w);
+    v.set(first + j, pose.point_velocity(w));
+  }
+};
 }  // namespace kernels
 
 /// Point `point(j)` sits at `local(j)` in the frame of bone `bone(j)`; each point at most once.
@@ -42,12 +61,24 @@ class BoneAttachments {
  public:
   using vec3 = Eigen::Matrix<S, 3, 1>;
 
-  void clear() { point_.clear(), bone_.clear(), local_.clear(); }
+  void clear() { point_.clear(), bone_.clear(), local_.clear(), runs_.clear(); }
   void add(index point, index bone, const vec3& local) {
+    // a run goes on while the bone stays and the point is the one after the last
+    if (!runs_.empty() && bone == bone_.back() && point == point_.back() + 1)
+      ++runs_.back().count;
+    else
+      runs_.push_back({size(), 1});
     point_.push_back(point);
     bone_.push_back(bone);
     for (int k = 0; k < 3; ++k) local_.push_back(local(k));
   }
+  /// The runs of entries that share a bone and consecutive points (apply()'s passes where they are few).
+  struct Run {
+    index first_entry, count;
+  };
+  const std::vector<Run>& runs() const { return runs_; }
+  /// The most runs that apply() moves in a pass each; a list of more runs takes one pass over its entries.
+  static constexpr std::size_t max_run_passes = 4;
   index size() const { return static_cast<index>(point_.size()); }
   index point(index j) const { return point_[static_cast<std::size_t>(j)]; }
   index bone(index j) const { return bone_[static_cast<std::size_t>(j)]; }
@@ -66,12 +97,28 @@ class BoneAttachments {
     }
   }
 
-  /// Sets each attached point's position and velocity from its bone's pose: one pass under exec,
-  /// entry j on the thread that a pass of size() indices gives j, so that entries in point order
-  /// go to about the threads that the tissue's point passes give their points. `arrays` maps this
-  /// list's vectors to the memory the pass reads (HostArrays, or a device mirror under a device policy).
+  /// Sets each attached point's position and velocity from its bone's pose, under exec: a list of
+  /// at most max_run_passes runs (a lattice's bottom layer on the ground is one) in a pass a run
+  /// (kernels::MoveAttachedRun, which vectorises), any other in one pass over its entries
+  /// (apply_each); the same values to the bit. Entries are in point order, so that a pass's
+  /// threads get about the points that the tissue's point passes give them. `arrays` maps this
+  /// list's vectors to the memory the passes read (HostArrays, or a device mirror under a device policy).
   template <class Exec, class Arrays = HostArrays>
   void apply(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v, const Arrays& arrays = {}) const {
+    if (!runs_.empty() && runs_.size() <= max_run_passes) {
+      const S* local = arrays(local_);
+      for (const Run& r : runs_) {
+        const auto e = static_cast<std::size_t>(r.first_entry);
+        for_each(exec, r.count,
+                 kernels::MoveAttachedRun<S>{poses, bone_[e], point_[e], local + 3 * r.first_entry, x, v});
+      }
+      return;
+    }
+    apply_each(exec, poses, x, v, arrays);
+  }
+  /// The same in one pass over the entries (kernels::MoveAttached), whatever the runs.
+  template <class Exec, class Arrays = HostArrays>
+  void apply_each(const Exec& exec, const Pose<S>* poses, Points<S> x, Points<S> v, const Arrays& arrays = {}) const {
     for_each(exec, size(), kernels::MoveAttached<S>{poses, arrays(point_), arrays(bone_), arrays(local_), x, v});
   }
 
@@ -84,6 +131,7 @@ class BoneAttachments {
  private:
   std::vector<index> point_, bone_;
   std::vector<S> local_;  ///< 3 per entry
+  std::vector<Run> runs_;
 };
 
 }  // namespace sinew
