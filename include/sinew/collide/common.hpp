@@ -161,13 +161,6 @@ void bone_capsules(const Scene& scene, std::vector<CapsuleView<typename Scene::s
           {poses[b].point(bone.capsule_a), poses[b].point(bone.capsule_b), bone.capsule_radius, &poses[b]});
   }
 }
-/// The same as a new vector.
-template <class Scene>
-std::vector<CapsuleView<typename Scene::scalar>> bone_capsules(const Scene& scene) {
-  std::vector<CapsuleView<typename Scene::scalar>> capsules;
-  bone_capsules(scene, capsules);
-  return capsules;
-}
 
 /// The box of vertices [first, last) of v.
 template <class S>
