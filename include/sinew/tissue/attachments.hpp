@@ -17,6 +17,15 @@
 namespace sinew {
 
 namespace kernels {
+/// Sets point p's position and velocity to those of the point at `local[0..2]` in the frame of
+/// `pose`, x = R l + o, v = v_o + omega x (x - o): MoveAttached's and MoveAttachedRun's step.
+template <class S>
+SINEW_HD SINEW_INLINE void move_with_pose(const Pose<S>& pose, const S* local, index p, Points<S> x, Points<S> v) {
+  const Eigen::Matrix<S, 3, 1> w = pose.point(Eigen::Matrix<S, 3, 1>(local[0], local[1], local[2]));
+  x.set(p, w);
+  v.set(p, pose.point_velocity(w));
+}
+
 /// Entry j of a list of attached points: point `point[j]` takes the position and velocity of
 /// `local[3 j..3 j + 2]` in the frame of bone `bone[j]`, \f$ x = R\,l + o,\; v = v_o + \omega \times (x - o) \f$.
 template <class S>
@@ -26,18 +35,12 @@ struct MoveAttached {
   const index* bone;
   const S* local;
   Points<S> x, v;
-  SINEW_HD void operator()(index j) const {
-    const Pose<S>& pose = poses[bone[j]];
-    const Eigen::Matrix<S, 3, 1> w =
-        pose.point(Eigen::Matrix<S, 3, 1>(local[3 * j], local[3 * j + 1], local[3 * j + 2]));
-    x.set(point[j], w);
-    v.set(point[j], pose.point_velocity(w));
-  }
+  SINEW_HD void operator()(index j) const { move_with_pose(poses[bone[j]], local + 3 * j, point[j], x, v); }
 };
 
 /// MoveAttached for a run of entries that share bone `bone` and whose points follow one another:
 /// entry j of the run is point `first + j`, at `local[3 j..3 j + 2]` (the run's part of the list).
-/// The same arithmetic; the pose is the same for every entry and the stores are contiguous, so
+/// The same arithmetic (move_with_pose); the pose is the same for every entry and the stores are contiguous, so
 /// that a CPU loop vectorises it (MoveAttached's gather of a pose through the entry's bone does not).
 template <class S>
 struct MoveAttachedRun {
@@ -45,13 +48,7 @@ struct MoveAttachedRun {
   index bone, first;
   const S* local;
   Points<S> x, v;
-  SINEW_HD void operator()(index j) const {
-    const Pose<S>& pose = poses[bone];
-    const Eigen::Matrix<S, 3, 1> w =
-        pose.point(Eigen::Matrix<S, 3, 1>(local[3 * j], local[3 * j + 1], local[3 * j + 2]));
-    x.set(first + j, w);
-    v.set(first + j, pose.point_velocity(w));
-  }
+  SINEW_HD void operator()(index j) const { move_with_pose(poses[bone], local + 3 * j, first + j, x, v); }
 };
 }  // namespace kernels
 
