@@ -121,33 +121,8 @@ BENCHMARK(BM_BulletSoftBody)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicros
 void stability() {
   const int n = 10;
   const sinew::SkinSpec<double> rest = lattice<double>(n);
-  // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place (the box is
-  // 9 cm tall; its sag under gravity is a few millimetres)
-  auto sinew_runs = [&](double dt) {
-    auto scene = sinew_scene<double>(n, dt);
-    const auto steps = long(std::ceil(2 / dt));
-    for (long s = 0; s < steps; ++s) scene->step();
-    const auto x = scene->template positions<0>();
-    for (sinew::index i = 0; i < x.size; ++i) {
-      const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
-      if (!std::isfinite(d) || d > 0.1) return false;
-    }
-    return true;
-  };
-  auto bullet_runs = [&](double dt) {
-    BulletBody b(n);
-    const auto steps = long(std::ceil(2 / dt));
-    for (long s = 0; s < steps; ++s) b.step(dt);
-    return b.worst(rest) < 0.1;
-  };
-  // the largest dt (bisection, 2 % wide) at which each runs; steps of 1 s and more are not split
-  const double s = sinew::bench::largest_true(sinew_runs, 1e-5, 1e-3, 0.02, 1),
-               b = sinew::bench::largest_true(bullet_runs, 1e-5, 1e-3, 0.02, 1);
-  std::printf(
-      "stable dt, 10 x 10 x 10 lattice, 2 s under gravity: sinew (ShapeMatchingSkin, semi-implicit) %.3e s "
-      "(suggest_dt %.3e s); Bullet soft body %s%.3e s\n",
-      s, common_dt(), b >= 1 ? "at least " : "", b);
-  // how far the top sags after 2 s: at the common dt, and Bullet at its own largest step
+  // each engine's largest displacement from the rest place after 2 simulated seconds [m]
+  // (infinity after a blow-up)
   auto sinew_sag = [&](double dt) {
     auto scene = sinew_scene<double>(n, dt);
     for (long k = 0; k < long(std::ceil(2 / dt)); ++k) scene->step();
@@ -165,6 +140,18 @@ void stability() {
     for (long k = 0; k < long(std::ceil(2 / dt)); ++k) body.step(dt);
     return body.worst(rest);
   };
+  // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place (the box is
+  // 9 cm tall; its sag under gravity is a few millimetres)
+  auto sinew_runs = [&](double dt) { return sinew_sag(dt) <= 0.1; };
+  auto bullet_runs = [&](double dt) { return bullet_sag(dt) < 0.1; };
+  // the largest dt (bisection, 2 % wide) at which each runs; steps of 1 s and more are not split
+  const double s = sinew::bench::largest_true(sinew_runs, 1e-5, 1e-3, 0.02, 1),
+               b = sinew::bench::largest_true(bullet_runs, 1e-5, 1e-3, 0.02, 1);
+  std::printf(
+      "stable dt, 10 x 10 x 10 lattice, 2 s under gravity: sinew (ShapeMatchingSkin, semi-implicit) %.3e s "
+      "(suggest_dt %.3e s); Bullet soft body %s%.3e s\n",
+      s, common_dt(), b >= 1 ? "at least " : "", b);
+  // how far the top sags after 2 s: at the common dt, and Bullet at its own largest step
   std::printf(
       "largest displacement after 2 s: sinew %.2f mm at dt %.3e s; Bullet %.2f mm at dt %.3e s, %.2f mm at "
       "dt %.3e s\n",
