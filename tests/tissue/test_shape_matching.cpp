@@ -2,6 +2,7 @@
 // stretched lattice returns to its rest shape, and 1 and 2 threads give the same bits.
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -329,6 +330,55 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cell planes are whole cache li
                                         sinew::points_in_blocks<const S>(v.data(), n));
   CHECK(fit.cells == padded + line);
   CHECK(fit.cells == Skin::grid_plane_stride(padded));
+}
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cells start a cache line where their first corner's index does",
+                   "[tissue][skin]", float, double) {
+  using S = TestType;
+  using Skin = sinew::ShapeMatchingSkin<S>;
+  constexpr sinew::index line = 64 / sizeof(S);
+  const auto on_line = [](const void* p) { return reinterpret_cast<std::uintptr_t>(p) % 64 == 0; };
+  // the allocator: every block from a line, for sizes from one value to many pages
+  for (std::size_t n : {1, 3, 15, 16, 17, 1000, 100000}) {
+    sinew::AlignedVector<S> a(n, S(1));
+    CHECK(on_line(a.data()));
+  }
+  // lattices whose pad nx ny + nx + 1 has every remainder modulo a line's values (and one whose
+  // pad is a whole line: no shift); the cell of the first corner p = 0 (and so of every p at a
+  // multiple of a line) starts a line in each of the fit's planes, and the kernels find the
+  // cells where the skin's own rotation() does
+  for (int nx = 2; nx <= 2 + int(line); ++nx) {
+    const int ny = 3;
+    const Skin skin(box<S>(nx, ny, 3, S(0.01), 100, 0));
+    REQUIRE(skin.uses_grid());
+    const sinew::index n = skin.point_count(), pad = nx * ny + nx + 1;
+    INFO("nx " << nx << ", pad " << pad);
+    std::vector<S> q(3 * n), v(3 * n);
+    const auto fit = skin.grid_fit_kernel(sinew::points_in_blocks<const S>(q.data(), n),
+                                          sinew::points_in_blocks<const S>(v.data(), n));
+    for (int plane = 0; plane < 12; ++plane) CHECK(on_line(fit.goal + plane * fit.cells + pad));
+    for (int plane = 0; plane < 4; ++plane) CHECK(on_line(fit.q + plane * fit.cells + pad));
+    CHECK(on_line(fit.k + pad));
+    CHECK(on_line(fit.damping + pad));
+    CHECK(Skin::grid_cell_shift(nx, nx * ny) == (line - pad % line) % line);
+    // the cells hold the elements' stiffness where the first corner says, and nothing else
+    S sum = 0;
+    for (sinew::index c = -Skin::grid_cell_shift(nx, nx * ny); c < fit.cells; ++c) sum += fit.k[c];
+    CHECK(sum == S(100) * S((nx - 1) * (ny - 1) * 2));
+    for (sinew::index e = 0; e < skin.element_count(); ++e) {
+      const sinew::index c = skin.spec().elements[std::size_t(e)][0] + pad;
+      CHECK(fit.k[c] == 100);
+      // a value the fit would write is the rotation the skin reports
+      fit.q[c] = S(0.5) + S(e);
+      CHECK(skin.rotation(e).w() == S(0.5) + S(e));
+    }
+  }
+  // a scene's state starts lines too
+  sinew::SceneOptions<S> o;
+  sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, Skin> scene(sinew::Skeleton<S>{}, o,
+                                                                          Skin(box<S>(3, 3, 3, S(0.01), 100, 0)));
+  CHECK(on_line(scene.state().q));
+  CHECK(on_line(scene.state().v));
 }
 
 TEST_CASE("ShapeMatchingSkin: the grid kernels take box lattices only", "[tissue][skin]") {

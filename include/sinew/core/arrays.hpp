@@ -1,22 +1,54 @@
 // Where a tissue's kernels find the tissue's own arrays: HostArrays hands out the vectors' data;
 // a device mirror (sinew::DeviceArrays, scene/device_scene.hpp) hands out its copies of them.
+// AlignedVector: the vector type of the arrays that the vectorised passes stream through.
 #pragma once
 
+#include <cstddef>
+#include <new>
 #include <vector>
 
 namespace sinew {
+
+/// An allocator whose blocks start on a 64-byte boundary: a cache line of current x86 and ARM
+/// cores, and one AVX-512 vector. A vectorised pass over an array that starts there loads and
+/// stores whole lines where its index is a multiple of the vector width; an array from the
+/// default allocator starts 16 bytes into a line, so that every vector of 64 bytes spans two
+/// lines and each of its loads and stores takes two of the core's accesses
+/// (docs/benchmarks.md, "Where the arrays start").
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  static constexpr std::size_t alignment = 64;
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(alignment))); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t(alignment)); }
+  template <class U>
+  bool operator==(const CacheLineAllocator<U>&) const noexcept {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const CacheLineAllocator<U>&) const noexcept {
+    return false;
+  }
+};
+
+/// A std::vector whose data start on a cache line (CacheLineAllocator).
+template <class T>
+using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
 
 /// A tissue's arrays in the tissue's own vectors (host memory). A tissue's kernel builders take
 /// such a map, `arrays(vector)` giving the pointer that its kernels read: this one, or a device
 /// mirror's (DeviceArrays), whose kernels then run under a device policy.
 struct HostArrays {
   static constexpr bool device_memory = false;
-  template <class T>
-  T* operator()(std::vector<T>& v) const {
+  template <class T, class A>
+  T* operator()(std::vector<T, A>& v) const {
     return v.data();
   }
-  template <class T>
-  const T* operator()(const std::vector<T>& v) const {
+  template <class T, class A>
+  const T* operator()(const std::vector<T, A>& v) const {
     return v.data();
   }
 };

@@ -72,8 +72,8 @@ class DeviceArrays {
   }
 
   /// The device copy of the tissue's vector `host`; throws InvalidInput if the tissue did not list it.
-  template <class T>
-  T* operator()(const std::vector<T>& host) const {
+  template <class T, class A>
+  T* operator()(const std::vector<T, A>& host) const {
     const auto it = entries_.find(&host);
     detail::require(it != entries_.end(),
                     "DeviceArrays: a kernel reads an array that the tissue's visit_arrays does not list");
@@ -111,11 +111,11 @@ class DeviceArrays {
   void add(const V& host) {
     using T = typename V::value_type;
     using Buffer = typename Device::template buffer<T>;
-    auto buffer = std::make_shared<Buffer>(Device::upload(host));
+    auto buffer = std::make_shared<Buffer>(Device::upload(as_std_vector(host)));
     Entry e;
     e.device = Device::ptr(*buffer);
     e.buffer = buffer;
-    e.upload = [buffer](const void* h) { Device::upload(*buffer, *static_cast<const V*>(h)); };
+    e.upload = [buffer](const void* h) { Device::upload(*buffer, as_std_vector(*static_cast<const V*>(h))); };
     e.download = [buffer](void* h) {
       const std::vector<T> values = Device::download(*buffer);
       std::copy(values.begin(), values.end(), static_cast<V*>(h)->begin());
@@ -123,16 +123,31 @@ class DeviceArrays {
     entries_[&host] = std::move(e);
   }
 
+  /// A device uploads from a std::vector<T> (docs/concepts/execution.md); a tissue's vector with
+  /// another allocator (AlignedVector) goes through a copy, at construction and upload_parameters only.
+  template <class T>
+  static const std::vector<T>& as_std_vector(const std::vector<T>& host) {
+    return host;
+  }
+  template <class T, class A>
+  static std::vector<T> as_std_vector(const std::vector<T, A>& host) {
+    return std::vector<T>(host.begin(), host.end());
+  }
+
   std::unordered_map<const void*, Entry> entries_;
 };
 
 namespace detail {
 
+/// A visitor of any vector of a tissue (visit_arrays' argument, for has_visit_arrays).
+struct AnyArrayVisitor {
+  template <class V>
+  void operator()(const V&, bool) const {}
+};
 template <class T, class = void>
 struct has_visit_arrays : std::false_type {};
 template <class T>
-struct has_visit_arrays<T, std::void_t<decltype(std::declval<const T&>().visit_arrays(
-                               std::declval<void (*)(const std::vector<typename T::scalar>&, bool)>()))>>
+struct has_visit_arrays<T, std::void_t<decltype(std::declval<const T&>().visit_arrays(AnyArrayVisitor{}))>>
     : std::true_type {};
 
 /// Bone poses at (q, v), and tau set to zero: one thread.

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 
 #include "sinew/collide/concept.hpp"
+#include "sinew/core/arrays.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/math.hpp"
 #include "sinew/core/view.hpp"
@@ -202,8 +203,11 @@ class BasicScene {
     if constexpr (detail::has_step_policy<Exec>::value) exec_ = detail::step_policy_for(exec_, estimated_work_ns());
     q_.assign(static_cast<std::size_t>(n_), S(0));
     v_.assign(static_cast<std::size_t>(n_), S(0));
-    scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * n_), S(0));
-    for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(scratch_.data() + k * n_);
+    // the integrator's arrays each from a cache line, as the state's (AlignedVector)
+    constexpr index line = index(64 / sizeof(S));
+    const index stride = (n_ + line - 1) / line * line;
+    scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * stride), S(0));
+    for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(scratch_.data() + k * stride);
     poses_.resize(static_cast<std::size_t>(skeleton_.bone_count()));
     current_poses_.resize(poses_.size());
     tau_.assign(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
@@ -551,7 +555,7 @@ class BasicScene {
   typename detail::collision_state<Collision, S>::type collision_state_;
   Exec exec_;
   // flat state: [tissue 0: x | y | z] ... [joint angles]; velocities mirror it
-  std::vector<S> q_, v_, scratch_;
+  AlignedVector<S> q_, v_, scratch_;
   std::vector<S*> scratch_ptr_;
   std::array<index, sizeof...(Tissues) + 1> offset_{};
   std::array<index, sizeof...(Tissues)> point_counts_{};

@@ -274,7 +274,8 @@ class ShapeMatchingSkin {
     grid_common(k, x, v);
     grid_rest_offsets(k);
     for (int j = 0; j < 9; ++j) k.edge[j] = grid_edge_[j];
-    k.k = arrays(grid_k_), k.damping = arrays(grid_d_), k.q = arrays(grid_q_), k.goal = arrays(grid_goal_);
+    k.k = cell_data(arrays, grid_k_), k.damping = cell_data(arrays, grid_d_), k.q = cell_data(arrays, grid_q_),
+    k.goal = cell_data(arrays, grid_goal_);
     k.iterations = spec_.iterations;
     return k;
   }
@@ -287,7 +288,7 @@ class ShapeMatchingSkin {
     require_kernels(true);
     kernels::GridGoalAccel<S> k;
     grid_common(k, x, v);
-    k.goal = arrays(grid_goal_);
+    k.goal = cell_data(arrays, grid_goal_);
     // the layer sums are a host's scratch (a device forms them in the gather's threads)
     if constexpr (Arrays::device_memory)
       k.layer = nullptr;
@@ -314,6 +315,16 @@ class ShapeMatchingSkin {
     index lines = (cells + line - 1) / line;
     if (lines % 8 == 0) ++lines;
     return lines * line;
+  }
+
+  /// Where the cell planes start in their vectors (each a whole number of lines from the next,
+  /// grid_plane_stride): this many values in, so that the cell whose first corner is p, at
+  /// p + nxy + nx + 1, starts a cache line wherever p does (the vectors' data start on one,
+  /// AlignedVector). The fit's loads of its first corner and its 16 stores then touch one line
+  /// each, where they spanned two (docs/benchmarks.md, "Where the arrays start").
+  static index grid_cell_shift(index nx, index nxy) {
+    constexpr index line = index(64 / sizeof(S));
+    return (line - (nxy + nx + 1) % line) % line;
   }
 
   kernels::PointGoalAccel<S> goal_kernel(Points<const S> x, Points<const S> v, Points<S> a, const vec3& g) const {
@@ -383,7 +394,7 @@ class ShapeMatchingSkin {
       kernels::GridEnergyTerms<S> k;
       grid_common(k, x, v);
       grid_rest_offsets(k);
-      k.k = arrays(grid_k_), k.q = arrays(grid_q_), k.share = arrays(share_), k.out = terms;
+      k.k = cell_data(arrays, grid_k_), k.q = cell_data(arrays, grid_q_), k.share = arrays(share_), k.out = terms;
       n = grid_fit_count();
       for_each(exec, n, k);
     } else {
@@ -401,11 +412,11 @@ class ShapeMatchingSkin {
   /// other memory (DeviceArrays).
   template <class F>
   void visit_arrays(F&& f) const {
-    for (const std::vector<S>* a : {&spec_.stiffness, &spec_.damping, &spec_.mass, &rx_, &ry_, &rz_, &k_sum_, &d_sum_,
-                                    &share_, &inv_mass_, &grid_k_, &grid_d_})
+    for (const std::vector<S>* a : {&spec_.stiffness, &spec_.damping, &spec_.mass}) f(*a, false);
+    for (const AlignedVector<S>* a : {&rx_, &ry_, &rz_, &k_sum_, &d_sum_, &share_, &inv_mass_, &grid_k_, &grid_d_})
       f(*a, false);
     f(spec_.elements, false), f(verts_, false), f(slot_, false);
-    for (std::vector<S>* a :
+    for (AlignedVector<S>* a :
          {&qw_, &qx_, &qy_, &qz_, &cx_, &cy_, &cz_, &px_, &py_, &pz_, &grid_q_, &grid_goal_, &element_energy_})
       f(*a, true);
     attached_.visit_arrays(f);
@@ -453,7 +464,7 @@ class ShapeMatchingSkin {
   }
 
   /// Per point: 1/m, and 0 for attached points.
-  const std::vector<S>& inverse_mass() const { return inv_mass_; }
+  const AlignedVector<S>& inverse_mass() const { return inv_mass_; }
 
   /// Rotation of element e from the last evaluation.
   Eigen::Quaternion<S> rotation(index e) const { return rotations().get(e); }
@@ -496,7 +507,7 @@ class ShapeMatchingSkin {
   template <class Arrays = HostArrays>
   RotationStore rotations(const Arrays& arrays = {}) const {
     if (!uses_grid()) return {arrays(qw_), arrays(qx_), arrays(qy_), arrays(qz_), nullptr, 0};
-    const S* q = arrays(grid_q_);
+    const S* q = cell_data(arrays, grid_q_);
     const index n = grid_cells_;
     return {q, q + n, q + 2 * n, q + 3 * n, arrays(spec_.elements), grid_nxy_ + grid_nx_ + 1};
   }
@@ -585,6 +596,7 @@ class ShapeMatchingSkin {
       if ((r - offset(l)).cwiseAbs().maxCoeff() > tol) return false;
     }
     grid_nx_ = nx, grid_nxy_ = nxy, grid_cells_ = grid_plane_stride(nxy * (nz + 2));
+    grid_shift_ = grid_cell_shift(nx, nxy);
     for (int l = 0; l < nv; ++l) {
       const vec3 r = offset(l);
       grid_rx_[l] = r.x(), grid_ry_[l] = r.y(), grid_rz_[l] = r.z();
@@ -595,18 +607,18 @@ class ShapeMatchingSkin {
         grid_edge_[3 * a + j] = edge[a](j);
         if (j != a && edge[a](j) != 0) grid_axial_ = false;
       }
-    const auto cells = static_cast<std::size_t>(grid_cells_);
-    grid_k_.assign(cells, 0), grid_d_.assign(cells, 0), grid_goal_.assign(12 * cells, 0),
+    const auto cells = static_cast<std::size_t>(grid_cells_), shift = static_cast<std::size_t>(grid_shift_);
+    grid_k_.assign(shift + cells, 0), grid_d_.assign(shift + cells, 0), grid_goal_.assign(shift + 12 * cells, 0),
         grid_layer_.assign(3 * cells, 0);
-    grid_q_.assign(4 * cells, 0);
-    std::fill(grid_q_.begin(), grid_q_.begin() + grid_cells_, S(1));  // identity rotations
+    grid_q_.assign(shift + 4 * cells, 0);
+    std::fill(grid_q_.begin() + grid_shift_, grid_q_.begin() + grid_shift_ + grid_cells_, S(1));  // identity rotations
     for (index e = 0; e < ne; ++e) {
-      const index c = spec_.elements[static_cast<std::size_t>(e)][0] + nxy + nx + 1;
+      const index c = grid_shift_ + spec_.elements[static_cast<std::size_t>(e)][0] + nxy + nx + 1;
       grid_k_[static_cast<std::size_t>(c)] = spec_.stiffness[static_cast<std::size_t>(e)];
       grid_d_[static_cast<std::size_t>(c)] = spec_.damping[static_cast<std::size_t>(e)];
     }
     // the general kernels' per-slot arrays are not kept (nor built: set_up_general)
-    for (auto* a : {&rx_, &ry_, &rz_}) std::vector<S>().swap(*a);
+    for (auto* a : {&rx_, &ry_, &rz_}) AlignedVector<S>().swap(*a);
     std::vector<index>().swap(verts_);
     return true;
   }
@@ -636,6 +648,11 @@ class ShapeMatchingSkin {
   void grid_common(K& k, Points<const S> x, Points<const S> v) const {
     k.x = x.x, k.y = x.y, k.z = x.z, k.vx = v.x, k.vy = v.y, k.vz = v.z;
     k.nx = grid_nx_, k.nxy = grid_nxy_, k.cells = grid_cells_;
+  }
+  /// A cell array's values from `arrays`, grid_shift_ into its vector (grid_cell_shift).
+  template <class Arrays, class V>
+  auto cell_data(const Arrays& arrays, V& v) const {
+    return arrays(v) + grid_shift_;
   }
   /// The shared rest offsets, for the kernels that take them (the fit and the energy).
   template <class K>
@@ -671,27 +688,28 @@ class ShapeMatchingSkin {
   SkinSpec<S> spec_;
   // per slot (8 per element, slot-major): point index and rest offset
   std::vector<index> verts_;
-  std::vector<S> rx_, ry_, rz_;
+  AlignedVector<S> rx_, ry_, rz_;
   // per point: its slots, padded to entries_ (slot-major), and K_i, D_i, 1/|E_i|
   int entries_ = 0;
   std::vector<index> slot_;
-  std::vector<S> k_sum_, d_sum_, share_;
+  AlignedVector<S> k_sum_, d_sum_, share_;
   // per element state of the last fit (written by the const accelerations: the warm start)
-  mutable std::vector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_;
+  mutable AlignedVector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_;
   // per slot: the pull of the last fit, with one zero slot at the end for padding
-  mutable std::vector<S> px_, py_, pz_;
-  std::vector<S> inv_mass_, rest_volume_;
+  mutable AlignedVector<S> px_, py_, pz_;
+  AlignedVector<S> inv_mass_, rest_volume_;
   BoneAttachments<S> attached_;
   // the grid kernels' data (uses_grid() only, which leaves the general arrays above empty): per
   // padded cell k, d, the rotation (4 planes) and the goal data G and W_a (12 planes,
-  // kernels::GridFit); the shared rest offsets and the cells' edges
-  index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0;
+  // kernels::GridFit), each from grid_shift_ values into its vector (cell_data); the layer sums
+  // (3 planes, from the vector's start); the shared rest offsets and the cells' edges
+  index grid_nx_ = 0, grid_nxy_ = 1, grid_cells_ = 0, grid_shift_ = 0;
   S grid_rx_[nv] = {}, grid_ry_[nv] = {}, grid_rz_[nv] = {};
   S grid_edge_[9] = {};      ///< the cells' edge vectors (kernels::GridFitArgs::edge)
   bool grid_axial_ = false;  ///< the edges lie along x, y and z (kernels::GridFitAxial)
-  std::vector<S> grid_k_, grid_d_;
-  mutable std::vector<S> grid_q_, grid_goal_, grid_layer_;
-  mutable std::vector<S> element_energy_;  ///< each element's energy, written by energy()'s pass
+  AlignedVector<S> grid_k_, grid_d_;
+  mutable AlignedVector<S> grid_q_, grid_goal_, grid_layer_;
+  mutable AlignedVector<S> element_energy_;  ///< each element's energy, written by energy()'s pass
 };
 
 }  // namespace sinew
