@@ -343,12 +343,13 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cells start a cache line where
     sinew::AlignedVector<S> a(n, S(1));
     CHECK(on_line(a.data()));
   }
-  // lattices whose pad nx ny + nx + 1 has every remainder modulo a line's values (and one whose
-  // pad is a whole line: no shift); the cell of the first corner p = 0 (and so of every p at a
-  // multiple of a line) starts a line in each of the fit's planes, and the kernels find the
-  // cells where the skin's own rotation() does
-  for (int nx = 2; nx <= 2 + int(line); ++nx) {
-    const int ny = 3;
+  // lattices whose pad nx ny + nx + 1 = 3 nx + 1 (ny = 2) takes every remainder modulo a line's
+  // values as nx runs over a line's count (3 is odd), one of them 0 (no shift); the cell of the
+  // first corner p = 0 (and so of every p at a multiple of a line) starts a line in each of the
+  // fit's planes, and the kernels find the cells where the skin's own rotation() does
+  bool unshifted = false;
+  for (int nx = 2; nx < 2 + int(line); ++nx) {
+    const int ny = 2;
     const Skin skin(box<S>(nx, ny, 3, S(0.01), 100, 0));
     REQUIRE(skin.uses_grid());
     const sinew::index n = skin.point_count(), pad = nx * ny + nx + 1;
@@ -361,10 +362,12 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cells start a cache line where
     CHECK(on_line(fit.k + pad));
     CHECK(on_line(fit.damping + pad));
     CHECK(Skin::grid_cell_shift(nx, nx * ny) == (line - pad % line) % line);
+    if (pad % line == 0) unshifted = true;
     // the cells hold the elements' stiffness where the first corner says, and nothing else
     S sum = 0;
     for (sinew::index c = -Skin::grid_cell_shift(nx, nx * ny); c < fit.cells; ++c) sum += fit.k[c];
     CHECK(sum == S(100) * S((nx - 1) * (ny - 1) * 2));
+    CHECK(skin.element_count() == (nx - 1) * (ny - 1) * 2);
     for (sinew::index e = 0; e < skin.element_count(); ++e) {
       const sinew::index c = skin.spec().elements[std::size_t(e)][0] + pad;
       CHECK(fit.k[c] == 100);
@@ -373,6 +376,7 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid's cells start a cache line where
       CHECK(skin.rotation(e).w() == S(0.5) + S(e));
     }
   }
+  CHECK(unshifted);
   // a scene's state starts lines too
   sinew::SceneOptions<S> o;
   sinew::Scene<sinew::RK4, sinew::NoCollision, sinew::Serial, Skin> scene(sinew::Skeleton<S>{}, o,
