@@ -107,7 +107,7 @@ struct DeviceLattice {
   index nx = 100, ny = 100, nz, points, elements;
   DeviceBuffer<S> x, y, z, vx, vy, vz, rx, ry, rz, k, d, qw, qx, qy, qz, cx, cy, cz, px, py, pz, ksum, dsum, share, inv,
       ax, ay, az;
-  DeviceBuffer<index> verts, slot;
+  DeviceBuffer<sinew::kernels::SlotIndex<S>> verts, slot;
   // the grid kernels' arrays for the same cells (kernels::GridFit): per padded cell k, d, the
   // rotation (4 planes) and the goal data (12 planes)
   index cells;
@@ -124,7 +124,8 @@ struct DeviceLattice {
           hx[p] = h * S(i) + S(1e-4) * S((i * 7 + j) % 5), hy[p] = h * S(j), hz[p] = h * S(l);
         }
     const index E = elements, slots = 8 * E;
-    std::vector<index> hv(static_cast<std::size_t>(slots)), hs(static_cast<std::size_t>(8 * points), slots);
+    std::vector<sinew::kernels::SlotIndex<S>> hv(static_cast<std::size_t>(slots)),
+        hs(static_cast<std::size_t>(8 * points), sinew::kernels::SlotIndex<S>(slots));
     std::vector<S> hrx(static_cast<std::size_t>(slots)), hry(hrx.size()), hrz(hrx.size());
     std::vector<int> count(static_cast<std::size_t>(points), 0);
     index e = 0;
@@ -133,10 +134,10 @@ struct DeviceLattice {
         for (index i = 0; i + 1 < nx; ++i, ++e)
           for (int c = 0; c < 8; ++c) {
             const index di = c & 1, dj = (c >> 1) & 1, dl = (c >> 2) & 1, p = id(i + di, j + dj, l + dl), s = c * E + e;
-            hv[std::size_t(s)] = p;
+            hv[std::size_t(s)] = sinew::kernels::SlotIndex<S>(p);
             hrx[std::size_t(s)] = h * (S(di) - S(0.5)), hry[std::size_t(s)] = h * (S(dj) - S(0.5)),
             hrz[std::size_t(s)] = h * (S(dl) - S(0.5));
-            hs[std::size_t(count[std::size_t(p)]++ * points + p)] = s;
+            hs[std::size_t(count[std::size_t(p)]++ * points + p)] = sinew::kernels::SlotIndex<S>(s);
           }
     std::vector<S> hk(static_cast<std::size_t>(points)), hsh(hk.size());
     for (index p = 0; p < points; ++p)
@@ -151,7 +152,7 @@ struct DeviceLattice {
     ksum = DeviceBuffer<S>(hk), dsum = filled<S>(points, S(0.1), 0), share = DeviceBuffer<S>(hsh);
     inv = filled<S>(points, S(1000), 0);
     ax = DeviceBuffer<S>(points), ay = DeviceBuffer<S>(points), az = DeviceBuffer<S>(points);
-    verts = DeviceBuffer<index>(hv), slot = DeviceBuffer<index>(hs);
+    verts = DeviceBuffer<sinew::kernels::SlotIndex<S>>(hv), slot = DeviceBuffer<sinew::kernels::SlotIndex<S>>(hs);
     cells = nx * ny * (nz + 2);
     std::vector<S> hgk(static_cast<std::size_t>(cells), 0), hgd(hgk.size(), 0), hgq(4 * hgk.size(), 0);
     std::fill(hgq.begin(), hgq.begin() + cells, S(1));

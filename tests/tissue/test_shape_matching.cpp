@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -197,6 +198,11 @@ TEMPLATE_TEST_CASE("ShapeMatchingSkin: the grid kernels give the general kernels
                    float, double) {
   using S = TestType;
   using vec3 = Eigen::Matrix<S, 3, 1>;
+  // the general kernels read their index lists as 32 bits in float, as index in double (kernels::SlotIndex)
+  static_assert(std::is_same_v<decltype(sinew::kernels::ElementFitArgs<S>::verts),
+                               const std::conditional_t<std::is_same_v<S, float>, std::int32_t, sinew::index>*>);
+  static_assert(
+      std::is_same_v<decltype(sinew::kernels::PointGoalAccelArgs<S>::slot), const sinew::kernels::SlotIndex<S>*>);
   // a box away from the origin (rest offsets with rounding), every element's k and d its own,
   // masses unequal, two points attached; turned, stretched, noisy, moving. Its rest lattice is
   // axis-aligned (GridFitAxial) or sheared and turned (GridFit: the grid takes any rest offsets

@@ -4,6 +4,9 @@
 // memory and the fit vectorises across elements.
 #pragma once
 
+#include <cstdint>
+#include <type_traits>
+
 #include "sinew/core/config.hpp"
 #include "sinew/kernels/polar.hpp"
 
@@ -11,6 +14,15 @@ namespace sinew::kernels {
 
 /// Points per shape-matching element (a hexahedral lattice cell).
 inline constexpr int element_vertices = 8;
+
+/// The type of the general kernels' index lists for scalar S (ElementFitArgs::verts,
+/// ElementEnergyTerms::verts, PointGoalAccelArgs::slot): 32 bits for float, whose gathers then
+/// take 16 lanes an instruction under AVX-512 where 64-bit indices take 8 (8-18 % of a float
+/// lattice's step); `index` for double, whose gathers take 8 lanes either way and whose step ran
+/// 22 % slower with 32-bit lists at 27k points (docs/benchmarks.md, "Where the arrays
+/// start"). A float skin checks that its slots fit (ShapeMatchingSkin's constructor).
+template <class S>
+using SlotIndex = std::conditional_t<std::is_same_v<S, float>, std::int32_t, index>;
 
 /// Kernel k over [begin, begin + n) as a pass of n threads: thread i runs k(begin + i) (a part of
 /// a pass, as ShapeMatchingSkin's blocks of the grid kernels run).
@@ -100,9 +112,9 @@ struct ElementFitArgs {
   const S* vx;
   const S* vy;
   const S* vz;
-  index elements;      ///< element count: the slot stride
-  const index* verts;  ///< point index per slot
-  const S* rx;         ///< rest offset per slot
+  index elements;             ///< element count: the slot stride
+  const SlotIndex<S>* verts;  ///< point index per slot
+  const S* rx;                ///< rest offset per slot
   const S* ry;
   const S* rz;
   const S* k;        ///< stiffness per element [N/m]
@@ -128,7 +140,7 @@ struct ElementFit : ElementFitArgs<S> {
     const ElementFitArgs<S>& f = *this;
     const S *rx = f.rx, *ry = f.ry, *rz = f.rz;
     const index elements = f.elements;
-    const index* verts = f.verts;
+    const SlotIndex<S>* verts = f.verts;
     constexpr int L = element_vertices;
     S px[L], py[L], pz[L], c[3], u[3];
     load_corners([&](int l) { return verts[l * elements + e]; }, f.x, f.y, f.z, f.vx, f.vy, f.vz, px, py, pz, c, u);
@@ -200,13 +212,13 @@ template <class S>
 struct ElementEnergyTerms {
   const S *x, *y, *z;
   index elements;
-  const index* verts;
+  const SlotIndex<S>* verts;
   const S *rx, *ry, *rz;
   const S *share, *k;
   const S *qw, *qx, *qy, *qz;
   S* out;
   SINEW_HD SINEW_INLINE void operator()(index e) const {
-    const index* v = verts;
+    const SlotIndex<S>* v = verts;
     const index n = elements;
     out[e] = element_energy([&](int l) { return l * n + e; }, [&](int l) { return v[l * n + e]; }, x, y, z, rx, ry, rz,
                             share, qw[e], qx[e], qy[e], qz[e], k[e]);
@@ -230,10 +242,10 @@ struct PointGoalAccelArgs {
   const S* vx;
   const S* vy;
   const S* vz;
-  index points;       ///< point count: the entry stride
-  int entries;        ///< entries per point (the largest element count of a point)
-  const index* slot;  ///< entry j of point i at j * points + i; a padding entry names the zero slot
-  const S* pull_x;    ///< pulls per slot, from ElementFit (the zero slot last)
+  index points;              ///< point count: the entry stride
+  int entries;               ///< entries per point (the largest element count of a point)
+  const SlotIndex<S>* slot;  ///< entry j of point i at j * points + i; a padding entry names the zero slot
+  const S* pull_x;           ///< pulls per slot, from ElementFit (the zero slot last)
   const S* pull_y;
   const S* pull_z;
   const S* k_sum;  ///< K_i

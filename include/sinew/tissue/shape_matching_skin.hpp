@@ -104,6 +104,14 @@ class ShapeMatchingSkin {
     // rest offsets from each element's rest centroid, slot-major (slot l of element e at
     // l * ne + e); a flat element has no rotation to fit
     const auto ns = static_cast<std::size_t>(nv * ne);
+    // the general kernels' index lists hold the points and the slots with the zero slot (kernels::SlotIndex)
+    detail::require_lazy(std::max(ns, static_cast<std::size_t>(np)) <
+                             static_cast<std::size_t>(std::numeric_limits<kernels::SlotIndex<S>>::max()),
+                         [&] {
+                           return who + std::to_string(np) + " points and " + std::to_string(ns) +
+                                  " slots (8 an element) are more than the general kernels' 32-bit index lists of a "
+                                  "float skin hold (2^31 - 2); use double";
+                         });
     rx_.resize(ns), ry_.resize(ns), rz_.resize(ns), verts_.resize(ns);
     for (index e = 0; e < ne; ++e) {
       const auto& el = spec_.elements[static_cast<std::size_t>(e)];
@@ -115,7 +123,7 @@ class ShapeMatchingSkin {
         const auto k = static_cast<std::size_t>(l * ne + e);
         const vec3 r = spec_.points[static_cast<std::size_t>(el[l])] - c;
         rx_[k] = r(0), ry_[k] = r(1), rz_[k] = r(2);
-        verts_[k] = el[l];
+        verts_[k] = static_cast<kernels::SlotIndex<S>>(el[l]);
         Aqq += r * r.transpose();
       }
       detail::require_lazy(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
@@ -619,7 +627,7 @@ class ShapeMatchingSkin {
     }
     // the general kernels' per-slot arrays are not kept (nor built: set_up_general)
     for (auto* a : {&rx_, &ry_, &rz_}) AlignedVector<S>().swap(*a);
-    std::vector<index>().swap(verts_);
+    std::vector<kernels::SlotIndex<S>>().swap(verts_);
     return true;
   }
 
@@ -632,11 +640,13 @@ class ShapeMatchingSkin {
     for (index k = 0; k < ns; ++k) of_point[static_cast<std::size_t>(verts_[k])].push_back(k);
     entries_ = 0;
     for (const auto& list : of_point) entries_ = std::max(entries_, static_cast<int>(list.size()));
-    slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np), ns);
+    slot_.assign(static_cast<std::size_t>(entries_) * static_cast<std::size_t>(np),
+                 static_cast<kernels::SlotIndex<S>>(ns));
     for (index i = 0; i < np; ++i) {
       const auto& list = of_point[static_cast<std::size_t>(i)];
       for (std::size_t j = 0; j < list.size(); ++j)
-        slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] = list[j];
+        slot_[j * static_cast<std::size_t>(np) + static_cast<std::size_t>(i)] =
+            static_cast<kernels::SlotIndex<S>>(list[j]);
     }
     const auto pulls = static_cast<std::size_t>(ns + 1), ue = static_cast<std::size_t>(ne);
     px_.assign(pulls, 0), py_.assign(pulls, 0), pz_.assign(pulls, 0);
@@ -687,11 +697,11 @@ class ShapeMatchingSkin {
 
   SkinSpec<S> spec_;
   // per slot (8 per element, slot-major): point index and rest offset
-  std::vector<index> verts_;
+  std::vector<kernels::SlotIndex<S>> verts_;
   AlignedVector<S> rx_, ry_, rz_;
   // per point: its slots, padded to entries_ (slot-major), and K_i, D_i, 1/|E_i|
   int entries_ = 0;
-  std::vector<index> slot_;
+  std::vector<kernels::SlotIndex<S>> slot_;
   AlignedVector<S> k_sum_, d_sum_, share_;
   // per element state of the last fit (written by the const accelerations: the warm start)
   mutable AlignedVector<S> qw_, qx_, qy_, qz_, cx_, cy_, cz_;
