@@ -9,6 +9,14 @@
 
 namespace sinew {
 
+/// The bytes of a cache line: CacheLineAllocator's alignment, and the unit of the strides that
+/// keep arrays inside one of its blocks on lines (BasicScene's integrator arrays,
+/// ShapeMatchingSkin's cell planes and their shift).
+inline constexpr std::size_t cache_line_bytes = 64;
+/// The values of T in a cache line.
+template <class T>
+inline constexpr std::size_t values_per_line = cache_line_bytes / sizeof(T);
+
 /// An allocator whose blocks start on a 64-byte boundary: a cache line of current x86 and ARM
 /// cores, and one AVX-512 vector. A vectorised pass over an array that starts there loads and
 /// stores whole lines where its index is a multiple of the vector width; an array from the
@@ -18,7 +26,7 @@ namespace sinew {
 template <class T>
 struct CacheLineAllocator {
   using value_type = T;
-  static constexpr std::size_t alignment = 64;
+  static constexpr std::size_t alignment = cache_line_bytes;
   CacheLineAllocator() = default;
   template <class U>
   CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}

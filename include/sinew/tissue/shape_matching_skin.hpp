@@ -319,7 +319,7 @@ class ShapeMatchingSkin {
   /// planes' lines into one 8-way set (docs/benchmarks.md, "Power-of-two lattices"); with k not a
   /// multiple of 8 they spread over 16 sets or more.
   static index grid_plane_stride(index cells) {
-    constexpr index line = index(64 / sizeof(S));
+    constexpr index line = index(values_per_line<S>);
     index lines = (cells + line - 1) / line;
     if (lines % 8 == 0) ++lines;
     return lines * line;
@@ -331,7 +331,7 @@ class ShapeMatchingSkin {
   /// AlignedVector). The fit's loads of its first corner and its 16 stores then touch one line
   /// each, where they spanned two (docs/benchmarks.md, "Where the arrays start").
   static index grid_cell_shift(index nx, index nxy) {
-    constexpr index line = index(64 / sizeof(S));
+    constexpr index line = index(values_per_line<S>);
     return (line - (nxy + nx + 1) % line) % line;
   }
 
