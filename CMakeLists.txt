@@ -22,6 +22,10 @@ option(SINEW_NO_MATH_ERRNO "Compile users of sinew::sinew with -fno-math-errno" 
 if(SINEW_NO_MATH_ERRNO)
   target_compile_options(sinew INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-fno-math-errno>)
 endif()
+# Clang warns at every marked loop (SINEW_SIMD_LOOP) that it does not vectorise: the passes whose
+# kernel has a run-time trip count inside (a fit's iteration count, a gather's entry count) or
+# scatters by index, which are meant to run as scalar loops (docs/architecture.md, "Vectorization")
+target_compile_options(sinew INTERFACE $<$<COMPILE_LANG_AND_ID:CXX,Clang>:-Wno-pass-failed>)
 option(SINEW_USE_OPENMP "Link sinew::sinew to OpenMP where it is found" ON)
 set(SINEW_CONFIG_DEPENDENCIES "")
 if(SINEW_USE_OPENMP AND OpenMP_CXX_FOUND)

@@ -135,6 +135,32 @@ else()
   message(STATUS "sinew: clang-format not found; the format check is skipped")
 endif()
 
+# Clang takes the library too (with GCC, the compiler the builds and figures use): the knee example
+# and the peer's lattice scene (every ShapeMatchingSkin kernel: grid and general, float and double)
+# compile with Clang, warnings as errors; skipped where no clang++ is found. scripts/setup.sh --test
+# installs it (Debian's clang and libomp-dev). The whole suite passes under Clang 14 too
+# (docs/architecture.md, "Vectorization"), which CI's 30 minutes do not leave room for.
+find_program(SINEW_CLANGXX NAMES clang++ clang++-14 clang++-15 clang++-16)
+if(SINEW_CLANGXX AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_test(NAME "clang: the knee example and the lattice scene compile with Clang, warnings as errors"
+    COMMAND ${SINEW_CLANGXX} -std=c++17 -fsyntax-only -fopenmp -Wall -Wextra -Wpedantic -Werror
+      "-I${PROJECT_SOURCE_DIR}/include" -isystem "${EIGEN3_INCLUDE_DIR}"
+      ${PROJECT_SOURCE_DIR}/examples/knee_flexion/main.cpp ${PROJECT_SOURCE_DIR}/benchmarks/peer/skin_steps.cpp)
+  # and without OpenMP the box lattice's fit still vectorises (SINEW_SIMD_LOOP's Clang mark)
+  add_test(NAME "clang: without OpenMP the grid fit's loop vectorises under Clang"
+    COMMAND ${SINEW_CLANGXX} -std=c++17 -O2 -march=x86-64-v3 -fno-math-errno -Wall -Wextra -Werror
+      -Rpass=loop-vectorize "-I${PROJECT_SOURCE_DIR}/include" -isystem "${EIGEN3_INCLUDE_DIR}"
+      -c ${CMAKE_CURRENT_SOURCE_DIR}/clang/vectorise.cpp -o ${CMAKE_CURRENT_BINARY_DIR}/clang_vectorise.o)
+  set_tests_properties("clang: without OpenMP the grid fit's loop vectorises under Clang" PROPERTIES
+    PASS_REGULAR_EXPRESSION "serial.hpp:[0-9]+:[0-9]+: remark: vectorized loop \\(vectorization width: 8")
+elseif(NOT SINEW_CLANGXX)
+  foreach(what IN ITEMS "the knee example and the lattice scene compile with Clang, warnings as errors"
+                        "without OpenMP the grid fit's loop vectorises under Clang")
+    add_test(NAME "clang: ${what}" COMMAND sh -c "echo 'SKIP: clang++ not found'; exit 77")
+    set_tests_properties("clang: ${what}" PROPERTIES SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+
 # the README's C++ examples compile and run (the last writes knee.glb and knee.pvd)
 set(readme_libs "")
 set(readme_defs "")

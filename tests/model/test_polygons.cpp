@@ -76,7 +76,7 @@ TEST_CASE("Radial polygons: a region that is not star-shaped is reported, not ta
   // a U opening upwards: its centroid lies inside, but rays towards the opening cross an arm twice
   const auto u = raster(80, 80, [](double x, double y) {
     const bool bottom = y >= 50 && y <= 60 && x >= 15 && x <= 65;
-    const bool arms = (x >= 15 && x <= 25 || x >= 55 && x <= 65) && y >= 10 && y <= 60;
+    const bool arms = ((x >= 15 && x <= 25) || (x >= 55 && x <= 65)) && y >= 10 && y <= 60;
     const bool middle = x >= 25 && x <= 55 && y >= 40 && y <= 50;
     return bottom || arms || middle;
   });

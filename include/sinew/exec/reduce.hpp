@@ -10,7 +10,9 @@
 #define SINEW_SIMD_LOOP
 #elif defined(_OPENMP)
 #define SINEW_SIMD_LOOP _Pragma("omp simd")
-#elif defined(__GNUC__) && !defined(__clang__)
+#elif defined(__clang__)
+#define SINEW_SIMD_LOOP _Pragma("clang loop vectorize(assume_safety)")
+#elif defined(__GNUC__)
 #define SINEW_SIMD_LOOP _Pragma("GCC ivdep")
 #else
 #define SINEW_SIMD_LOOP

@@ -354,9 +354,10 @@ struct GridFit : GridFitArgs<S> {
       // r_l = (s(l) - 1/2) |e| along each axis, so A's entry (i, j) is |e_j| (H_j - T / 2), with
       // d_l = x_l - x_0, T = sum_l d_l and H_j the sum of d_l over the corners with s_j(l) = 1:
       // H_x over corners 1, 2, 5, 6, H_y over 2, 3, 6, 7, H_z over 4, 5, 6, 7 (sharing their pairs)
-      static_assert(grid_step_x(1) && grid_step_x(2) && grid_step_x(5) && grid_step_x(6) && grid_step_y(2) &&
-                        grid_step_y(3) && grid_step_y(6) && grid_step_y(7) && grid_step_z(4) && grid_step_z(5) &&
-                        grid_step_z(6) && grid_step_z(7),
+      static_assert(grid_step_x(1) + grid_step_x(2) + grid_step_x(5) + grid_step_x(6) + grid_step_y(2) +
+                            grid_step_y(3) + grid_step_y(6) + grid_step_y(7) + grid_step_z(4) + grid_step_z(5) +
+                            grid_step_z(6) + grid_step_z(7) ==
+                        12,
                     "GridFit: the corner order of grid_step_x, _y, _z");
       const S* pos[3] = {f.x, f.y, f.z};
       const S* vel[3] = {f.vx, f.vy, f.vz};
@@ -427,9 +428,13 @@ struct GridFit : GridFitArgs<S> {
   }
 };
 
-/// GridFit for edges along x, y and z, with the signature of fit passes (a template of S and the iteration count).
+/// GridFit for edges along x, y and z, and for any edges, with the signature of fit passes (a
+/// template of S and the iteration count; a compiler without P0522, as Clang by default, does not
+/// take GridFit itself for it).
 template <class S, int FixedIterations = 0>
 using GridFitAxial = GridFit<S, FixedIterations, true>;
+template <class S, int FixedIterations = 0>
+using GridFitGeneral = GridFit<S, FixedIterations, false>;
 
 /// ElementEnergyTerms for a box lattice: the cell whose first corner is p (p in
 /// [0, grid_fit_count), GridFit's threads) writes its energy into out[p], a cell with k = 0 (no

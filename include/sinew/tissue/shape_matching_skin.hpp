@@ -222,7 +222,7 @@ class ShapeMatchingSkin {
           if (grid_axial_)
             fit_pass<kernels::GridFitAxial>(exec, fitted, fit_end, fit);
           else
-            fit_pass<kernels::GridFit>(exec, fitted, fit_end, fit);
+            fit_pass<kernels::GridFitGeneral>(exec, fitted, fit_end, fit);
           fitted = fit_end;
         }
         // device memory (a device policy always has it, require_memory): one pass, as the layer
