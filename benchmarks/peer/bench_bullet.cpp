@@ -89,32 +89,49 @@ struct BulletBody {
   }
 };
 
-/// sinew's scene step, ns per node: the grid kernels (Grid) or the general ones.
-template <class S, bool Grid>
-void BM_SinewSkin(benchmark::State& state) {
-  const int n = int(state.range(0));
-  auto scene = sinew_scene<S>(n, common_dt(), Grid);
-  for (auto _ : state) scene->step();
+/// The counters of a step on the n x n x n lattice: its nodes, ns per node and step, the dt.
+void per_node(benchmark::State& state, int n) {
   const double nodes = double(n) * n * n;
   state.counters["nodes"] = nodes;
   state.counters["ns_per_node"] =
       benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["dt"] = common_dt();
 }
+
+/// sinew's scene step, ns per node: the grid kernels (Grid) or the general ones.
+template <class S, bool Grid>
+void BM_SinewSkin(benchmark::State& state) {
+  const int n = int(state.range(0));
+  auto scene = sinew_scene<S>(n, common_dt(), Grid);
+  for (auto _ : state) scene->step();
+  per_node(state, n);
+}
 BENCHMARK_TEMPLATE(BM_SinewSkin, float, true)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK_TEMPLATE(BM_SinewSkin, double, true)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK_TEMPLATE(BM_SinewSkin, float, false)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 BENCHMARK_TEMPLATE(BM_SinewSkin, double, false)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 
+/// The same scene (float, grid kernels) under the OpenMP policy on state.range(1) threads, with
+/// the scene's own choice of which passes run in parallel (OpenMP::scene_serial_below_ns; the
+/// counter "parallel" is 1 where it ran them on more than one thread). Bullet's soft body has no
+/// threaded solver: this is what sinew gives on both of this machine's cores, not a like-for-like
+/// ratio.
+void BM_SinewSkinThreads(benchmark::State& state) {
+  const int n = int(state.range(0));
+  sinew::OpenMP exec;
+  exec.threads = int(state.range(1));
+  auto scene = sinew_scene<float>(n, common_dt(), true, exec);
+  for (auto _ : state) scene->step();
+  per_node(state, n);
+  state.counters["parallel"] = scene->execution().threads != 1 ? 1 : 0;
+}
+BENCHMARK(BM_SinewSkinThreads)->ArgsProduct({{10, 20, 30}, {2}})->UseRealTime()->Unit(benchmark::kMicrosecond);
+
 void BM_BulletSoftBody(benchmark::State& state) {
   const int n = int(state.range(0));
   BulletBody b(n);
   for (auto _ : state) b.step(common_dt());
-  const double nodes = double(n) * n * n;
-  state.counters["nodes"] = nodes;
-  state.counters["ns_per_node"] =
-      benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.counters["dt"] = common_dt();
+  per_node(state, n);
 }
 BENCHMARK(BM_BulletSoftBody)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 

@@ -25,17 +25,18 @@ inline sinew::SkinSpec<S> lattice(int n, bool grid = true) {
   return s;
 }
 
-template <class S>
-using SkinScene =
-    sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>>;
+template <class S, class Exec = sinew::Serial>
+using SkinScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, Exec, sinew::ShapeMatchingSkin<S>>;
 
-template <class S>
-inline std::unique_ptr<SkinScene<S>> sinew_scene(int n, double dt, bool grid = true) {
+/// The scene on the lattice, stepping under `exec` (Serial, or OpenMP with its threads).
+template <class S, class Exec = sinew::Serial>
+inline std::unique_ptr<SkinScene<S, Exec>> sinew_scene(int n, double dt, bool grid = true, const Exec& exec = {}) {
   sinew::SceneOptions<S> o;
   o.dt = S(dt);
   o.check_interval = 0;
   sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
-  return std::make_unique<SkinScene<S>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)));
+  return std::make_unique<SkinScene<S, Exec>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)),
+                                              sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);
 }
 
 /// The dt the comparison runs at: sinew's suggest_dt for the lattice (the same for every n).
