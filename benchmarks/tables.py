@@ -9,6 +9,13 @@ Usage: benchmarks/tables.py docs/data/bench_spring.json [...]
 import json
 import sys
 
+# nanoseconds per unit of Google Benchmark's time_unit
+NS_PER_UNIT = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
+# counters printed as they are, and those that Google Benchmark writes in seconds (inverted rates)
+# and that are printed in ns
+COUNTERS = ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel")
+SECONDS_AS_NS = ("ns_per_node",)
+
 
 def main(paths):
     for path in paths:
@@ -17,7 +24,7 @@ def main(paths):
         ctx = data["context"]
         print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, {ctx.get('date')})\n")
         rows = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
-        counters = sorted({k for b in rows for k in b if k in ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel")})
+        counters = sorted({k for b in rows for k in b if k in COUNTERS + SECONDS_AS_NS})
 
         def args(b):
             return b["run_name"].replace("/real_time", "").split("/")[1:]
@@ -38,11 +45,14 @@ def main(paths):
             vals = []
             for c in counters:
                 v = b.get(c)
+                if v is not None and c in SECONDS_AS_NS:
+                    v *= 1e9
                 vals.append("" if v is None else f"{v:.3g}")
             if extra:
                 t = triad.get(threads(b))
                 vals.append(f"{b['GBps'] / t:.2f}" if t and b.get("GBps") else "")
-            print(f"| {name} | {b['real_time']:.0f} | " + " | ".join(vals) + " |")
+            ns = b["real_time"] * NS_PER_UNIT[b.get("time_unit", "ns")]
+            print(f"| {name} | {ns:.0f} | " + " | ".join(vals) + " |")
 
 
 if __name__ == "__main__":
