@@ -37,7 +37,7 @@ case "${1:-}" in
       -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
     cmake --build build-asan -j "$jobs"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      ctest --test-dir build-asan -j "$jobs" --output-on-failure -E "compile-fail|format"
+      ctest --test-dir build-asan -j "$jobs" --output-on-failure -E "compile-fail|format|clang"
     ;;
   *)
     echo "usage: scripts/dev.sh knee [knee_flexion options] | scripts/dev.sh test" >&2

@@ -152,7 +152,8 @@ if(SINEW_CLANGXX AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
       -Rpass=loop-vectorize "-I${PROJECT_SOURCE_DIR}/include" -isystem "${EIGEN3_INCLUDE_DIR}"
       -c ${CMAKE_CURRENT_SOURCE_DIR}/clang/vectorise.cpp -o ${CMAKE_CURRENT_BINARY_DIR}/clang_vectorise.o)
   set_tests_properties("clang: without OpenMP the grid fit's loop vectorises under Clang" PROPERTIES
-    PASS_REGULAR_EXPRESSION "serial.hpp:[0-9]+:[0-9]+: remark: vectorized loop \\(vectorization width: 8")
+    PASS_REGULAR_EXPRESSION "serial.hpp:[0-9]+:[0-9]+: remark: vectorized loop \\(vectorization width: 8"
+    FAIL_REGULAR_EXPRESSION "error:;warning:")
 elseif(NOT SINEW_CLANGXX)
   foreach(what IN ITEMS "the knee example and the lattice scene compile with Clang, warnings as errors"
                         "without OpenMP the grid fit's loop vectorises under Clang")
