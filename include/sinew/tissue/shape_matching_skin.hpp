@@ -387,7 +387,9 @@ class ShapeMatchingSkin {
 
   /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$,
   /// with each element's centroid taken at x and its rotation from the last evaluation: R is
-  /// the minimiser, so a rotation one step old changes the energy only to second order.
+  /// the minimiser, so a rotation one step old changes the energy only to second order. It writes
+  /// the per-element terms into this skin's scratch, so two threads must not call it on one skin at
+  /// once (docs/architecture.md, "Threads").
   template <class Exec, class Arrays = HostArrays>
   TissueEnergy<S> energy(const Exec& exec, Points<const S> x, Points<const S> v, const vec3& g,
                          const Arrays& arrays = {}) const {
