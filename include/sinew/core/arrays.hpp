@@ -7,6 +7,8 @@
 #include <new>
 #include <vector>
 
+#include "sinew/core/config.hpp"
+
 namespace sinew {
 
 /// The bytes of a cache line: CacheLineAllocator's alignment, and the unit of the strides that
@@ -16,6 +18,12 @@ inline constexpr std::size_t cache_line_bytes = 64;
 /// The values of T in a cache line.
 template <class T>
 inline constexpr std::size_t values_per_line = cache_line_bytes / sizeof(T);
+/// The cache lines that n values of T take, the last one possibly in part.
+template <class T>
+constexpr index lines_of(index n) {
+  constexpr index line = index(values_per_line<T>);
+  return (n + line - 1) / line;
+}
 
 /// An allocator whose blocks start on a 64-byte boundary: a cache line of current x86 and ARM
 /// cores, and one AVX-512 vector. A vectorised pass over an array that starts there loads and

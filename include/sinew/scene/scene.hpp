@@ -204,8 +204,7 @@ class BasicScene {
     q_.assign(static_cast<std::size_t>(n_), S(0));
     v_.assign(static_cast<std::size_t>(n_), S(0));
     // the integrator's arrays each from a cache line, as the state's (AlignedVector)
-    constexpr index line = index(values_per_line<S>);
-    const index stride = (n_ + line - 1) / line * line;
+    const index stride = lines_of<S>(n_) * index(values_per_line<S>);
     scratch_.assign(static_cast<std::size_t>(Integrator::scratch_arrays * stride), S(0));
     for (int k = 0; k < Integrator::scratch_arrays; ++k) scratch_ptr_.push_back(scratch_.data() + k * stride);
     poses_.resize(static_cast<std::size_t>(skeleton_.bone_count()));

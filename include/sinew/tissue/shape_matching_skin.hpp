@@ -319,10 +319,9 @@ class ShapeMatchingSkin {
   /// planes' lines into one 8-way set (docs/benchmarks.md, "Power-of-two lattices"); with k not a
   /// multiple of 8 they spread over 16 sets or more.
   static index grid_plane_stride(index cells) {
-    constexpr index line = index(values_per_line<S>);
-    index lines = (cells + line - 1) / line;
+    index lines = lines_of<S>(cells);
     if (lines % 8 == 0) ++lines;
-    return lines * line;
+    return lines * index(values_per_line<S>);
   }
 
   /// Where the cell planes start in their vectors (each a whole number of lines from the next,
