@@ -72,6 +72,35 @@ void BM_SkinSceneOpenMP(benchmark::State& state) {
   scene_openmp(state, sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, 0.01, 100, 0.1, 0.001)), 0.0);
 }
 
+/// The skin's work estimate (ShapeMatchingSkin::work_ns, with the state's updates: the scene's
+/// estimated_work_ns) against what a step takes: a free n x n x n box lattice (n = state.range(0))
+/// in precision T, with the grid kernels (state.range(1) = 1) or the general ones (0), at
+/// state.range(2) rotation steps an evaluation, on state.range(3) threads with every pass parallel
+/// (one thread: every pass on the calling thread). "estimate_ns" is the estimate per point, to set
+/// beside ns_per_elem on one thread; "parallel" is the scene's own decision on two threads (1:
+/// every pass parallel, for an estimate at or above OpenMP::scene_serial_below_ns; 0: serial).
+template <class T>
+void BM_SkinWork(benchmark::State& state) {
+  const int n = int(state.range(0));
+  sinew::SkinSpec<T> spec = sinew::model::box_lattice<T>(n, n, n, T(0.01), T(100), T(0.1), T(0.001));
+  spec.grid_kernels = state.range(1) == 1;
+  spec.iterations = int(state.range(2));
+  sinew::SceneOptions<T> o;
+  o.dt = T(1e-4);
+  o.check_interval = 0;
+  sinew::OpenMP exec;
+  exec.threads = int(state.range(3));
+  exec.scene_serial_below_ns = 0;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<T>> scene(
+      sinew::Skeleton<T>{}, o, sinew::ShapeMatchingSkin<T>(std::move(spec)), sinew::SemiImplicitEuler{},
+      sinew::NoCollision{}, exec);
+  for (auto _ : state) scene.step();
+  const double points = double(scene.template tissue<0>().point_count());
+  sinew::bench::per_element(state, points);
+  state.counters["estimate_ns"] = scene.estimated_work_ns() / points;
+  state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, scene.estimated_work_ns()).threads != 1;
+}
+
 /// The same work written by hand over the same arrays: gather, constrain, update.
 void BM_HandLoop(benchmark::State& state) {
   sinew::SpringMuscle<S> m(chains(int(state.range(0))));
@@ -161,6 +190,9 @@ BENCHMARK(BM_MuscleSceneOpenMP)->ArgsProduct({{59, 235, 941, 3765, 15060, 61681}
 // 512 to 100k points
 BENCHMARK(BM_SkinSceneOpenMP)->ArgsProduct({{8, 10, 12, 14, 22, 47}, {0}, {1, 2}})->UseRealTime();
 BENCHMARK(BM_SkinSceneOpenMP)->ArgsProduct({{8, 10, 12, 14, 22, 47}, {1}, {2}})->UseRealTime();
+// 1.7k to 27k points; grid or general kernels; one or three rotation steps; one or two threads
+BENCHMARK_TEMPLATE(BM_SkinWork, float)->ArgsProduct({{12, 16, 20, 24, 30}, {1, 0}, {1, 3}, {1, 2}})->UseRealTime();
+BENCHMARK_TEMPLATE(BM_SkinWork, double)->ArgsProduct({{12, 16, 20, 24, 30}, {1, 0}, {1, 3}, {1, 2}})->UseRealTime();
 SINEW_BENCH_STREAM_PROBE();
 BENCHMARK(BM_HandLoop)->Arg(64)->Arg(1024)->Arg(16384)->UseRealTime();
 BENCHMARK_TEMPLATE(BM_KneeScene, sinew::SemiImplicitEuler)->UseRealTime();
