@@ -126,3 +126,48 @@ TEMPLATE_TEST_CASE("allocation: the knee flexion's steps allocate nothing", "[sc
   CHECK(knee_allocations<TestType, sinew::ClosestPointProjection>() == 0);  // the main job's rule
   CHECK(knee_allocations<TestType, sinew::FullCollision>() == 0);
 }
+
+/// HostDevice without its download into host memory (a device that offers only the vector one).
+struct VectorDownloadDevice : sinew::HostDevice<sinew::Serial> {
+  template <class T>
+  static std::vector<T> download(const buffer<T>& b) {  // hides HostDevice's two
+    return b;
+  }
+};
+
+/// knee_allocations for the DeviceScene on host memory (HostDevice: the device path that a GPU runs,
+/// on the CPU), its energy checked every 10 steps and the flexors' activation uploaded before every
+/// step (update_tissue), as the host scene's.
+template <class Rule, class Device = sinew::HostDevice<sinew::Serial>>
+long device_knee_allocations() {
+  using S = double;
+  auto model = sinew::model::knee_model<S>();
+  sinew::SceneOptions<S> o;
+  o.dt = 5e-5;
+  o.check_interval = 10;
+  sinew::DeviceScene<Device, sinew::SemiImplicitEuler, Rule, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
+      model.skeleton, o, model.muscles, model.fat);
+  const auto& m = scene.host().template tissue<0>();
+  const sinew::index flexors[] = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+  return allocations_in(
+      [&] {
+        scene.template update_tissue<0>([&](auto& muscles) {
+          for (sinew::index f : flexors)
+            muscles.set_activation(f, sinew::model::flexor_activation(scene.time() + S(0.3), S(0.7)));
+        });
+        scene.step();
+      },
+      3, 40);
+}
+
+TEST_CASE("allocation: the device path's steps allocate nothing", "[scene][allocation]") {
+  CHECK(device_knee_allocations<sinew::NoCollision>() == 0);
+  CHECK(device_knee_allocations<sinew::ClosestPointProjection>() == 0);
+  // a device with only download(b) -> vector still works, at one vector an energy: the 40 steps after the
+  // first 3 (steps 4 to 43) hold 4 checks, at steps 10, 20, 30 and 40; the projection measures the
+  // energy before and after its pass at each
+  STATIC_REQUIRE_FALSE(sinew::detail::downloads_into<VectorDownloadDevice, double>::value);
+  STATIC_REQUIRE(sinew::detail::downloads_into<sinew::HostDevice<sinew::Serial>, double>::value);
+  CHECK(device_knee_allocations<sinew::NoCollision, VectorDownloadDevice>() == 4);
+  CHECK(device_knee_allocations<sinew::ClosestPointProjection, VectorDownloadDevice>() == 8);
+}

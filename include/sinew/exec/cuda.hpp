@@ -105,15 +105,17 @@ class DeviceBuffer {
 
   /// Copies `n` values from host memory; n must equal size().
   void upload(const T* host, index n) {
-    detail::require(n == size_,
-                    "DeviceBuffer::upload: " + std::to_string(n) + " values into a buffer of " + std::to_string(size_));
+    detail::require_lazy(n == size_, [&] {  // the message only on failure: a step's transfers allocate nothing
+      return "DeviceBuffer::upload: " + std::to_string(n) + " values into a buffer of " + std::to_string(size_);
+    });
     if (n > 0) detail::cuda_check(cudaMemcpy(data_, host, bytes(), cudaMemcpyHostToDevice), "upload (cudaMemcpy)");
   }
   void upload(const std::vector<T>& host) { upload(host.data(), static_cast<index>(host.size())); }
   /// Copies every value to host memory of `n` values; n must equal size().
   void download(T* host, index n) const {
-    detail::require(n == size_, "DeviceBuffer::download: a buffer of " + std::to_string(size_) + " into " +
-                                    std::to_string(n) + " values");
+    detail::require_lazy(n == size_, [&] {
+      return "DeviceBuffer::download: a buffer of " + std::to_string(size_) + " into " + std::to_string(n) + " values";
+    });
     if (n > 0) detail::cuda_check(cudaMemcpy(host, data_, bytes(), cudaMemcpyDeviceToHost), "download (cudaMemcpy)");
   }
   std::vector<T> download() const {
@@ -152,9 +154,19 @@ struct CudaDevice {
   static void upload(buffer<T>& b, const std::vector<T>& host) {
     b.upload(host);
   }
+  /// The same from host memory of n values, n = b.size() (InvalidInput otherwise), allocating nothing.
+  template <class T>
+  static void upload(buffer<T>& b, const T* host, index n) {
+    b.upload(host, n);
+  }
   template <class T>
   static std::vector<T> download(const buffer<T>& b) {
     return b.download();
+  }
+  /// Into host memory of n values, n = b.size() (InvalidInput otherwise), allocating nothing.
+  template <class T>
+  static void download(const buffer<T>& b, T* host, index n) {
+    b.download(host, n);
   }
   template <class T>
   static T* ptr(buffer<T>& b) {
@@ -228,10 +240,12 @@ inline T reduce(const Cuda& p, index n, T zero, const Term& term) {
       <<<detail::cuda_grid(blocks, p.block), static_cast<unsigned>(p.block), 0, p.stream>>>(term, n, zero, partial);
   detail::cuda_check(cudaGetLastError(), "reduce launch");
   synchronize(p);
-  std::vector<T> sums(static_cast<std::size_t>(blocks));
+  // the block sums' host copy, kept by each host thread and grown as needed (a checked step reduces: no allocation)
+  static thread_local std::vector<T> sums;
+  if (sums.size() < static_cast<std::size_t>(blocks)) sums.resize(static_cast<std::size_t>(blocks));
   detail::cuda_check(cudaMemcpy(sums.data(), partial, bytes, cudaMemcpyDeviceToHost), "reduce (cudaMemcpy)");
   T total = zero;
-  for (const T& s : sums) total = total + s;
+  for (index b = 0; b < blocks; ++b) total = total + sums[static_cast<std::size_t>(b)];
   return total;
 }
 

@@ -43,19 +43,76 @@ struct HostDevice {
   /// Into the buffer b of host.size() values, which keeps its address (InvalidInput for another size).
   template <class T>
   static void upload(buffer<T>& b, const std::vector<T>& host) {
-    detail::require(b.size() == host.size(), "HostDevice::upload: " + std::to_string(host.size()) +
-                                                 " values into a buffer of " + std::to_string(b.size()));
-    std::copy(host.begin(), host.end(), b.begin());
+    upload(b, host.data(), index(host.size()));
+  }
+  /// The same from host memory of n values, n = b.size() (InvalidInput otherwise), allocating nothing.
+  template <class T>
+  static void upload(buffer<T>& b, const T* host, index n) {
+    detail::require_lazy(index(b.size()) == n, [&] {
+      return "HostDevice::upload: " + std::to_string(n) + " values into a buffer of " + std::to_string(b.size());
+    });
+    std::copy(host, host + n, b.begin());
   }
   template <class T>
   static std::vector<T> download(const buffer<T>& b) {
     return b;
+  }
+  /// Into host memory of n values, n = b.size() (InvalidInput otherwise), allocating nothing.
+  template <class T>
+  static void download(const buffer<T>& b, T* host, index n) {
+    detail::require_lazy(index(b.size()) == n, [&] {
+      return "HostDevice::download: a buffer of " + std::to_string(b.size()) + " into " + std::to_string(n) + " values";
+    });
+    std::copy(b.begin(), b.end(), host);
   }
   template <class T>
   static T* ptr(buffer<T>& b) {
     return b.data();
   }
 };
+
+namespace detail {
+template <class Device, class T, class = void>
+struct uploads_from : std::false_type {};
+template <class Device, class T>
+struct uploads_from<Device, T,
+                    std::void_t<decltype(Device::upload(std::declval<typename Device::template buffer<T>&>(),
+                                                        std::declval<const T*>(), index(0)))>> : std::true_type {};
+template <class Device, class T, class = void>
+struct downloads_into : std::false_type {};
+template <class Device, class T>
+struct downloads_into<Device, T,
+                      std::void_t<decltype(Device::download(std::declval<const typename Device::template buffer<T>&>(),
+                                                            std::declval<T*>(), index(0)))>> : std::true_type {};
+
+/// Copies n values at `host` into the device buffer b of n values (which keeps its address): by the
+/// device's `upload(b, host, n)` where it offers one (HostDevice, CudaDevice: no allocation), else
+/// through a vector for its `upload(b, vector)`.
+template <class Device, class T>
+void upload_from(typename Device::template buffer<T>& b, const T* host, index n) {
+  if constexpr (uploads_from<Device, T>::value)
+    Device::upload(b, host, n);
+  else
+    Device::upload(b, std::vector<T>(host, host + n));
+}
+
+/// Copies the device buffer b of n values into host memory at `host`: by the device's
+/// `download(b, host, n)` where it offers one (HostDevice, CudaDevice: no allocation), else through
+/// the vector of its `download(b)`.
+template <class Device, class T>
+void download_into(const typename Device::template buffer<T>& b, T* host, index n) {
+  if constexpr (downloads_into<Device, T>::value) {
+    Device::download(b, host, n);
+  } else {
+    const std::vector<T> values = Device::download(b);
+    detail::require_lazy(index(values.size()) == n, [&] {
+      return "DeviceScene: a download of " + std::to_string(values.size()) + " values where " + std::to_string(n) +
+             " were expected";
+    });
+    std::copy(values.begin(), values.end(), host);
+  }
+}
+}  // namespace detail
 
 /// A copy of one tissue's arrays in a device's memory: `arrays(vector)` gives the copy of that
 /// vector of the tissue (the arrays the tissue's `visit_arrays` lists), so that the tissue's own
@@ -115,16 +172,21 @@ class DeviceArrays {
     Entry e;
     e.device = Device::ptr(*buffer);
     e.buffer = buffer;
-    e.upload = [buffer](const void* h) { Device::upload(*buffer, as_std_vector(*static_cast<const V*>(h))); };
+    // later transfers go through host memory (no vector, no copy of an AlignedVector where the device
+    // offers them: update_tissue every frame allocates nothing); the sizes are checked on the way
+    e.upload = [buffer](const void* h) {
+      const V& v = *static_cast<const V*>(h);
+      detail::upload_from<Device, T>(*buffer, v.data(), index(v.size()));
+    };
     e.download = [buffer](void* h) {
-      const std::vector<T> values = Device::download(*buffer);
-      std::copy(values.begin(), values.end(), static_cast<V*>(h)->begin());
+      V& v = *static_cast<V*>(h);
+      detail::download_into<Device, T>(*buffer, v.data(), index(v.size()));
     };
     entries_[&host] = std::move(e);
   }
 
-  /// A device uploads from a std::vector<T> (docs/concepts/execution.md); a tissue's vector with
-  /// another allocator (AlignedVector) goes through a copy, at construction and upload_parameters only.
+  /// A device's first upload is from a std::vector<T> (docs/concepts/execution.md); a tissue's vector
+  /// with another allocator (AlignedVector) goes through a copy, at construction only.
   template <class T>
   static const std::vector<T>& as_std_vector(const std::vector<T>& host) {
     return host;
@@ -442,7 +504,8 @@ class DeviceScene {
     for_each(device_.policy, 1,
              detail::SkeletonEnergyTerms<S>{model(), q + joint_offset(), v + joint_offset(), poses(), g(0), g(1), g(2),
                                             Device::ptr(skeleton_energy_)});
-    const std::vector<S> sk = Device::download(skeleton_energy_);
+    S sk[3];  // kinetic, gravity, limits (no allocation: a checked step downloads them)
+    detail::download_into<Device, S>(skeleton_energy_, sk, 3);
     SceneEnergy<S> e;
     e.kinetic = sk[0], e.gravity = sk[1], e.limits = sk[2];
     visit([&](const auto& t, std::size_t i) {
