@@ -15,6 +15,7 @@
 #include <sinew/exec/serial.hpp>
 #include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
+#include <sinew/tissue/attachments.hpp>
 
 TEMPLATE_TEST_CASE("for_each: every index is visited exactly once", "[exec]", sinew::Serial, sinew::OpenMP) {
   for (sinew::index n : {0, 1, 17, 100000}) {
@@ -105,6 +106,13 @@ int this_thread() {
 #endif
 }
 
+/// A kernel whose index weighs 4 elements of a pass (as kernels::MoveAttached), recording the thread of each index.
+struct WeightedKernel {
+  static constexpr sinew::index pass_weight = 4;
+  int* thread;
+  void operator()(sinew::index i) const { thread[i] = this_thread(); }
+};
+
 /// A kernel whose index is a block of 256 elements, recording the thread of each block.
 struct BlockKernel {
   static constexpr int block_size = 256;
@@ -118,6 +126,9 @@ TEST_CASE("OpenMP: a blocked kernel's pass counts its elements against serial_be
   STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::SpringChainAccelBlocked<double>>::value == 256);
   auto plain = [](sinew::index) {};
   STATIC_REQUIRE(sinew::detail::elements_per_index<decltype(plain)>::value == 1);
+  // the scattered attached points' pass weighs 4 elements an entry, the contiguous runs' 1
+  STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::MoveAttached<double>>::value == 4);
+  STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::MoveAttachedRun<double>>::value == 1);
   // 100 blocks are 25 600 elements, past the default threshold of 16 384: they run in parallel;
   // 50 blocks (12 800 elements) run on the calling thread
   for (const sinew::index blocks : {100, 50}) {
@@ -205,5 +216,21 @@ TEST_CASE("OpenMP: a pass over a laid-out flat state gives each thread the value
     CHECK(std::count(by_point.begin(), by_point.end(), 1) == m - m / 2);
 #endif
     start += 3 * m;
+  }
+}
+
+TEST_CASE("OpenMP: a weighted kernel's pass counts pass_weight elements an index against serial_below", "[exec]") {
+  // a parallel scene's passes: serial_below 1024, so 300 entries of weight 4 (1200) run on both threads, 200 (800)
+  // on the calling one
+  for (const sinew::index n : {300, 200}) {
+    std::vector<int> thread(std::size_t(n), -1);
+    const sinew::OpenMP two{1024, 2};
+    sinew::for_each(two, n, WeightedKernel{thread.data()});
+    const bool parallel = std::count(thread.begin(), thread.end(), 0) < n;
+#if defined(_OPENMP)
+    CHECK(parallel == (n * 4 >= 1024));
+#else
+    CHECK_FALSE(parallel);
+#endif
   }
 }

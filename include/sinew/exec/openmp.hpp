@@ -19,7 +19,8 @@ namespace sinew {
 /// shorter than `serial_below` elements, and every pass when the team has one thread, run serially: a parallel region
 /// costs about 3 us here, more than such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose
 /// index is a block of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass counts
-/// n x block_size elements. Without OpenMP at compile time it runs serially.
+/// n x block_size elements; one whose index costs more than a streaming pass's element, with a static `pass_weight`
+/// (MoveAttached's scattered writes). Without OpenMP at compile time it runs serially.
 ///
 /// Thread t of T takes [n t / T, n (t + 1) / T) of a pass of n indices. A pass of exactly `layout.size` indices
 /// (an integrator's pass over a scene's flat state) is split block by block instead: thread t takes the same share
@@ -42,9 +43,15 @@ struct OpenMP {
 };
 
 namespace detail {
-/// Elements per index of a kernel: its static `block_size` if it has one, else 1.
+/// Elements per index of a kernel, as a pass's length counts against serial_below: its static `block_size` (an index
+/// is a block of elements) or `pass_weight` (an index costs as much as that many elements of a streaming pass:
+/// kernels::MoveAttached) if it has one, else 1.
 template <class K, class = void>
-struct elements_per_index : std::integral_constant<index, 1> {};
+struct index_weight : std::integral_constant<index, 1> {};
+template <class K>
+struct index_weight<K, std::void_t<decltype(K::pass_weight)>> : std::integral_constant<index, K::pass_weight> {};
+template <class K, class = void>
+struct elements_per_index : index_weight<K> {};
 template <class K>
 struct elements_per_index<K, std::void_t<decltype(K::block_size)>> : std::integral_constant<index, K::block_size> {};
 
@@ -106,7 +113,8 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
 /// The policy a Scene steps with, given its estimated work per force evaluation on one thread [ns]: below
 /// `scene_serial_below_ns` a team of one (every pass on the calling thread); otherwise every pass of 1024 elements or
 /// more in parallel (or the policy's own lower `serial_below`), so that each thread keeps the same part of the arrays
-/// from pass to pass. Shorter passes (a few muscles' attached ends) touch too few cache lines to matter.
+/// from pass to pass. Shorter passes (a few muscles' attached ends) touch too few cache lines to matter; a longer list
+/// of scattered attached points counts four elements an entry (kernels::MoveAttached::pass_weight).
 inline OpenMP step_policy(const OpenMP& p, double work_ns) {
   OpenMP s = p;
   if (work_ns < p.scene_serial_below_ns)
