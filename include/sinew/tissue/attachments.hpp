@@ -33,7 +33,7 @@ struct MoveAttached {
   /// Against OpenMP's serial_below an entry counts as 4 elements: it writes six cache lines scattered over the points
   /// (positions and velocities, three blocks each), lines that a parallel scene's other passes leave in either
   /// thread's cache, so that on one thread they cross between the cores every step. 941 scattered chain ends of a
-  /// 16k-point muscle scene on two threads took 56-58 us a step with this pass on one thread, 41-42 on both
+  /// 16k-point muscle scene on two threads took 55-60 us a step with this pass on one thread, 40-42 on both
   /// (docs/benchmarks.md, "Scaling"); with a parallel scene's serial_below of 1024, lists of 256 entries or more
   /// now run on both.
   static constexpr index pass_weight = 4;
