@@ -37,6 +37,30 @@ void BM_MuscleScene(benchmark::State& state) {
   sinew::bench::per_element(state, double(scene.tissue<0>().point_count()));
 }
 
+/// What step_openmp reports of its scene: points, estimated work per force evaluation [ns], and
+/// whether its passes ran on more than one thread.
+struct OpenMPRun {
+  double points, work_ns;
+  bool parallel;
+};
+
+/// Steps a scene of one tissue (in the tissue's precision) under `exec` in the benchmark's loop and
+/// counts ns a point (and GBps for bytes_per_point > 0).
+template <class Tissue>
+OpenMPRun step_openmp(benchmark::State& state, Tissue tissue, const sinew::OpenMP& exec, double bytes_per_point) {
+  using T = typename Tissue::scalar;
+  sinew::SceneOptions<T> o;
+  o.dt = T(1e-4);
+  o.check_interval = 0;
+  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, Tissue> scene(
+      sinew::Skeleton<T>{}, o, std::move(tissue), sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);
+  for (auto _ : state) scene.step();
+  const double points = double(scene.template tissue<0>().point_count());
+  sinew::bench::per_element(state, points);
+  if (bytes_per_point > 0) sinew::bench::bandwidth(state, bytes_per_point * points);
+  return {points, scene.estimated_work_ns(), scene.execution().threads != 1};
+}
+
 /// A scene of one tissue with the OpenMP policy: scaling from 1k to 1M points, on state.range(2)
 /// threads. state.range(1) = 0 keeps the scene's own decision (OpenMP::scene_serial_below_ns: a scene
 /// whose estimated work is below it runs every pass on one thread), 1 makes every pass parallel
@@ -44,20 +68,12 @@ void BM_MuscleScene(benchmark::State& state) {
 /// its passes run on more than one thread.
 template <class Tissue>
 void scene_openmp(benchmark::State& state, Tissue tissue, double bytes_per_point) {
-  sinew::SceneOptions<S> o;
-  o.dt = 1e-4;
-  o.check_interval = 0;
   sinew::OpenMP exec;
   exec.threads = int(state.range(2));
   if (state.range(1) == 1) exec.scene_serial_below_ns = 0;
-  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, Tissue> scene(
-      sinew::Skeleton<S>{}, o, std::move(tissue), sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);
-  for (auto _ : state) scene.step();
-  const double points = double(scene.template tissue<0>().point_count());
-  sinew::bench::per_element(state, points);
-  if (bytes_per_point > 0) sinew::bench::bandwidth(state, bytes_per_point * points);
-  state.counters["work_us"] = scene.estimated_work_ns() * 1e-3;
-  state.counters["parallel"] = scene.execution().threads != 1 ? 1 : 0;
+  const OpenMPRun run = step_openmp(state, std::move(tissue), exec, bytes_per_point);
+  state.counters["work_us"] = run.work_ns * 1e-3;
+  state.counters["parallel"] = run.parallel ? 1 : 0;
 }
 
 /// The muscle scene: state.range(0) chains of 17 points. Bytes per point per step: the spring pass
@@ -85,20 +101,12 @@ void BM_SkinWork(benchmark::State& state) {
   sinew::SkinSpec<T> spec = sinew::model::box_lattice<T>(n, n, n, T(0.01), T(100), T(0.1), T(0.001));
   spec.grid_kernels = state.range(1) == 1;
   spec.iterations = int(state.range(2));
-  sinew::SceneOptions<T> o;
-  o.dt = T(1e-4);
-  o.check_interval = 0;
   sinew::OpenMP exec;
   exec.threads = int(state.range(3));
   exec.scene_serial_below_ns = 0;
-  sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, sinew::ShapeMatchingSkin<T>> scene(
-      sinew::Skeleton<T>{}, o, sinew::ShapeMatchingSkin<T>(std::move(spec)), sinew::SemiImplicitEuler{},
-      sinew::NoCollision{}, exec);
-  for (auto _ : state) scene.step();
-  const double points = double(scene.template tissue<0>().point_count());
-  sinew::bench::per_element(state, points);
-  state.counters["estimate_ns"] = scene.estimated_work_ns() / points;
-  state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, scene.estimated_work_ns()).threads != 1;
+  const OpenMPRun run = step_openmp(state, sinew::ShapeMatchingSkin<T>(std::move(spec)), exec, 0.0);
+  state.counters["estimate_ns"] = run.work_ns / run.points;
+  state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, run.work_ns).threads != 1;
 }
 
 /// The same work written by hand over the same arrays: gather, constrain, update.
