@@ -2,6 +2,7 @@
 // frame; a heap allocation there costs time that does not scale with the work (the skin's checks
 // once built their messages at every force evaluation: 3.5 % of a 1k-point lattice's step) and
 // may take a lock. This binary counts every global operator new; a step that calls one fails.
+#include <array>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -98,6 +99,18 @@ TEMPLATE_TEST_CASE("allocation: a box lattice's steps allocate nothing", "[scene
   CHECK(lattice_allocations<TestType>(grid, sinew::OpenMP{0, 2, 0}) == 0);
 }
 
+/// The two flexors of the knee's muscles m (looked up once: a name's std::string allocates).
+template <class Muscles>
+std::array<sinew::index, 2> flexors(const Muscles& m) {
+  return {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+}
+
+/// Sets the flexors' activation at time t as the main job does (examples/knee_flexion).
+template <class Muscles, class S>
+void activate_flexors(Muscles& m, const std::array<sinew::index, 2>& flexors, S t) {
+  for (sinew::index f : flexors) m.set_activation(f, sinew::model::flexor_activation(t + S(0.3), S(0.7)));
+}
+
 /// The allocations of 40 steps (after 3) of the knee flexion: muscles with surfaces, the fat and
 /// the collision rule `Rule`, its energy checked every 10 steps, the flexors' activation set
 /// before every step as the main job does (examples/knee_flexion).
@@ -111,11 +124,10 @@ long knee_allocations() {
   sinew::Scene<Integrator, Rule, sinew::Serial, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
       model.skeleton, o, model.muscles, model.fat);
   auto& m = scene.template tissue<0>();
-  const sinew::index flexors[] = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+  const auto flex = flexors(m);
   return allocations_in(
       [&] {
-        for (sinew::index f : flexors)
-          m.set_activation(f, sinew::model::flexor_activation(scene.time() + S(0.3), S(0.7)));
+        activate_flexors(m, flex, scene.time());
         scene.step();
       },
       3, 40);
@@ -147,14 +159,10 @@ long device_knee_allocations() {
   o.check_interval = 10;
   sinew::DeviceScene<Device, sinew::SemiImplicitEuler, Rule, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>> scene(
       model.skeleton, o, model.muscles, model.fat);
-  const auto& m = scene.host().template tissue<0>();
-  const sinew::index flexors[] = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+  const auto flex = flexors(scene.host().template tissue<0>());
   return allocations_in(
       [&] {
-        scene.template update_tissue<0>([&](auto& muscles) {
-          for (sinew::index f : flexors)
-            muscles.set_activation(f, sinew::model::flexor_activation(scene.time() + S(0.3), S(0.7)));
-        });
+        scene.template update_tissue<0>([&](auto& muscles) { activate_flexors(muscles, flex, scene.time()); });
         scene.step();
       },
       3, 40);
