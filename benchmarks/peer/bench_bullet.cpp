@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <memory>
 #include <set>
 #include <string>
@@ -32,7 +33,16 @@ namespace {
 
 using namespace sinew::bench::peer;
 
-/// Bullet's world with one soft body on the same lattice.
+/// Which links Bullet's body has on the lattice: a link along every cell edge (`edges`, 3 a node),
+/// or the links that btSoftBodyHelpers::CreateFromTetGenData makes of a tetrahedral mesh (each
+/// tetrahedron's six edges, `tetrahedra`), here of every cell's six tetrahedra about its diagonal
+/// from corner 0 to corner 6 (Kuhn's split: the 12 edges, one diagonal on each face, the cell's
+/// diagonal; 7 links a node). A lattice of edges alone resists no shear but through the one
+/// global pose match; the tetrahedra's links hold each cell's shape, as sinew's elements do.
+enum class Links { edges, tetrahedra };
+
+/// Bullet's world with one soft body on the same lattice; kMT the pose matching's stiffness, g the
+/// gravity [m/s^2].
 struct BulletBody {
   btSoftBodyRigidBodyCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
@@ -41,10 +51,11 @@ struct BulletBody {
   btSoftRigidDynamicsWorld world{&dispatcher, &broadphase, &solver, &config};
   btSoftBody* body = nullptr;
 
-  explicit BulletBody(int n) {
+  explicit BulletBody(int n, Links links = Links::edges, double kMT = 0.2, const Eigen::Vector3d& g = {0, 0, -9.81}) {
     const sinew::SkinSpec<double> s = lattice<double>(n);
-    world.getWorldInfo().m_gravity = btVector3(0, 0, btScalar(-9.81));
-    world.setGravity(btVector3(0, 0, btScalar(-9.81)));
+    const btVector3 gravity(btScalar(g.x()), btScalar(g.y()), btScalar(g.z()));
+    world.getWorldInfo().m_gravity = gravity;
+    world.setGravity(gravity);
     world.getWorldInfo().m_sparsesdf.Initialize();
     std::vector<btVector3> x;
     std::vector<btScalar> m;
@@ -53,18 +64,23 @@ struct BulletBody {
       m.push_back(btScalar(point_mass));
     }
     body = new btSoftBody(&world.getWorldInfo(), int(x.size()), x.data(), m.data());
-    std::set<std::pair<sinew::index, sinew::index>> edges;
-    static constexpr int pairs[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                         {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    // the corner pairs of a cell's links (corner order of model::box_lattice: (0,0,0) (1,0,0)
+    // (1,1,0) (0,1,0), then the same at z = 1): the 12 edges, then the tetrahedra's 6 face
+    // diagonals and the cell's diagonal (the tetrahedra {0,1,2,6} {0,1,5,6} {0,3,2,6} {0,3,7,6}
+    // {0,4,5,6} {0,4,7,6}: the paths from corner 0 to 6 one axis at a time)
+    static constexpr int pairs[19][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5},
+                                         {2, 6}, {3, 7}, {0, 2}, {0, 5}, {0, 7}, {1, 6}, {3, 6}, {4, 6}, {0, 6}};
+    const int per_cell = links == Links::edges ? 12 : 19;
+    std::set<std::pair<sinew::index, sinew::index>> seen;
     for (const auto& e : s.elements)
-      for (const auto& p : pairs) {
-        const sinew::index a = e[std::size_t(p[0])], b = e[std::size_t(p[1])];
-        if (edges.insert({std::min(a, b), std::max(a, b)}).second) body->appendLink(int(a), int(b));
+      for (int l = 0; l < per_cell; ++l) {
+        const sinew::index a = e[std::size_t(pairs[l][0])], b = e[std::size_t(pairs[l][1])];
+        if (seen.insert({std::min(a, b), std::max(a, b)}).second) body->appendLink(int(a), int(b));
       }
     for (const auto& [bone, i] : s.attached) body->setMass(int(i), 0);
     body->m_cfg.piterations = 1;
     body->m_cfg.kDP = btScalar(0.01);
-    body->m_cfg.kMT = btScalar(0.2);
+    body->m_cfg.kMT = btScalar(kMT);
     body->m_cfg.collisions = 0;
     body->setPose(false, true);
     world.addSoftBody(body);
@@ -127,21 +143,41 @@ void BM_SinewSkinThreads(benchmark::State& state) {
 }
 BENCHMARK(BM_SinewSkinThreads)->ArgsProduct({{10, 20, 30}, {2}})->UseRealTime()->Unit(benchmark::kMicrosecond);
 
+/// Bullet's step, ns per node, with the links of `links`, with its pose matching (kMT = 0.2) or
+/// without (kMT = 0).
+template <Links links, bool Pose = true>
 void BM_BulletSoftBody(benchmark::State& state) {
   const int n = int(state.range(0));
-  BulletBody b(n);
+  BulletBody b(n, links, Pose ? 0.2 : 0.0);
   for (auto _ : state) b.step(common_dt());
   per_node(state, n);
+  state.counters["links"] = double(b.body->m_links.size());
 }
-BENCHMARK(BM_BulletSoftBody)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_BulletSoftBody, Links::edges)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_BulletSoftBody, Links::tetrahedra)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
+BENCHMARK_TEMPLATE(BM_BulletSoftBody, Links::tetrahedra, false)
+    ->Arg(10)
+    ->Arg(20)
+    ->Arg(30)
+    ->Unit(benchmark::kMicrosecond);
+
+/// The Bullet bodies that --stability compares: links, and the pose matching's stiffness kMT.
+struct BulletConfig {
+  const char* name;
+  Links links;
+  double kMT;
+};
+constexpr BulletConfig bullet_configs[] = {{"edges, pose matching", Links::edges, 0.2},
+                                           {"tetrahedra, pose matching", Links::tetrahedra, 0.2},
+                                           {"tetrahedra, no pose matching", Links::tetrahedra, 0}};
 
 void stability() {
   const int n = 10;
   const sinew::SkinSpec<double> rest = lattice<double>(n);
-  // each engine's largest displacement from the rest place after 2 simulated seconds [m]
-  // (infinity after a blow-up)
-  auto sinew_sag = [&](double dt) {
-    auto scene = sinew_scene<double>(n, dt);
+  // each engine's largest displacement from the rest place after 2 simulated seconds under gravity
+  // g [m] (infinity after a blow-up)
+  auto sinew_sag = [&](double dt, const Eigen::Vector3d& g = {0, 0, -9.81}) {
+    auto scene = sinew_scene<double>(n, dt, true, sinew::Serial{}, g);
     for (long k = 0; k < long(std::ceil(2 / dt)); ++k) scene->step();
     const auto x = scene->template positions<0>();
     double w = 0;
@@ -152,31 +188,50 @@ void stability() {
     }
     return w;
   };
-  auto bullet_sag = [&](double dt) {
-    BulletBody body(n);
+  auto bullet_sag = [&](double dt, const BulletConfig& c, const Eigen::Vector3d& g = {0, 0, -9.81}) {
+    BulletBody body(n, c.links, c.kMT, g);
     for (long k = 0; k < long(std::ceil(2 / dt)); ++k) body.step(dt);
     return body.worst(rest);
   };
   // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place (the box is
-  // 9 cm tall; its sag under gravity is a few millimetres)
-  auto sinew_runs = [&](double dt) { return sinew_sag(dt) <= 0.1; };
-  auto bullet_runs = [&](double dt) { return bullet_sag(dt) < 0.1; };
-  // the largest dt (bisection, 2 % wide) at which each runs; steps of 1 s and more are not split
-  const double s = sinew::bench::largest_true(sinew_runs, 1e-5, 1e-3, 0.02, 1),
-               b = sinew::bench::largest_true(bullet_runs, 1e-5, 1e-3, 0.02, 1);
+  // 9 cm tall; its sag under gravity is a few millimetres); the largest dt (bisection, 2 % wide) at
+  // which each runs; steps of 1 s and more are not split
+  const double dt = common_dt(),
+               s = sinew::bench::largest_true([&](double t) { return sinew_sag(t) <= 0.1; }, 1e-5, 1e-3, 0.02, 1);
   std::printf(
-      "stable dt, 10 x 10 x 10 lattice, 2 s under gravity: sinew (ShapeMatchingSkin, semi-implicit) %.3e s "
-      "(suggest_dt %.3e s); Bullet soft body %s%.3e s\n",
-      s, common_dt(), b >= 1 ? "at least " : "", b);
-  // how far the top sags after 2 s: at the common dt, and Bullet at its own largest step
-  std::printf(
-      "largest displacement after 2 s: sinew %.2f mm at dt %.3e s; Bullet %.2f mm at dt %.3e s, %.2f mm at "
-      "dt %.3e s\n",
-      1e3 * sinew_sag(common_dt()), common_dt(), 1e3 * bullet_sag(common_dt()), common_dt(), 1e3 * bullet_sag(b), b);
+      "10 x 10 x 10 lattice, 2 s under gravity: the largest stable dt, and the largest displacement at dt %.3e s "
+      "and at that dt\n\n| engine | stable dt [s] | displacement at %.3e s | at the stable dt |\n"
+      "| --- | ---: | ---: | ---: |\n",
+      dt, dt);
+  std::printf("| sinew (ShapeMatchingSkin, semi-implicit; suggest_dt %.3e s) | %.3e | %.3g mm | %.3g mm |\n", dt, s,
+              1e3 * sinew_sag(dt), 1e3 * sinew_sag(s));
+  for (const BulletConfig& c : bullet_configs) {
+    const double b = sinew::bench::largest_true([&](double t) { return bullet_sag(t, c) < 0.1; }, 1e-5, 1e-3, 0.02, 1);
+    std::printf("| Bullet, %s | %s%.3e | %.3g mm | %.3g mm |\n", c.name, b >= 1 ? "at least " : "", b,
+                1e3 * bullet_sag(dt, c), 1e3 * bullet_sag(b, c));
+  }
+  // what holds each cell's shape: gravity along x (the box loaded in shear, its bottom fixed); a
+  // lattice of edges alone has no shear stiffness but its one global pose match
+  const Eigen::Vector3d side(9.81, 0, 0);
+  std::printf("\nthe same with gravity along x (shear), dt %.3e s: sinew %.3g mm", dt, 1e3 * sinew_sag(dt, side));
+  for (const BulletConfig& c : bullet_configs)
+    std::printf("; Bullet, %s %.3g mm", c.name, 1e3 * bullet_sag(dt, c, side));
+  std::printf("; Bullet, edges, no pose matching %.3g mm\n",
+              1e3 * bullet_sag(dt, BulletConfig{"", Links::edges, 0}, side));
   // stable is not the same as right: the answer (that displacement) at each dt against the same
   // engine's answer at dt = 1e-4 s, within 10 % or not. A position projection with one iteration
   // grows softer as its step grows, so it stays bounded where the answer has gone
-  const double ref_dt = 1e-4, s_ref = sinew_sag(ref_dt), b_ref = bullet_sag(ref_dt);
+  const double ref_dt = 1e-4, s_ref = sinew_sag(ref_dt);
+  double b_ref[std::size(bullet_configs)];
+  std::printf("\nlargest displacement after 2 s, against each engine's own at dt = %.0e s (sinew %.3g mm", ref_dt,
+              1e3 * s_ref);
+  for (std::size_t i = 0; i < std::size(bullet_configs); ++i) {
+    b_ref[i] = bullet_sag(ref_dt, bullet_configs[i]);
+    std::printf(", Bullet %s %.3g mm", bullet_configs[i].name, 1e3 * b_ref[i]);
+  }
+  std::printf("):\n\n| dt [s] | sinew |");
+  for (const BulletConfig& c : bullet_configs) std::printf(" Bullet, %s |", c.name);
+  std::printf("\n| ---: | ---: | ---: | ---: | ---: |\n");
   auto cell = [](double got, double ref) {
     char out[64];
     if (!std::isfinite(got) || got > 1)
@@ -186,12 +241,12 @@ void stability() {
                     std::abs(got - ref) <= 0.1 * ref ? "within 10 %" : "off");
     return std::string(out);
   };
-  std::printf(
-      "\nlargest displacement after 2 s, against each engine's own at dt = %.0e s (sinew %.3g mm, Bullet %.3g mm):\n\n",
-      ref_dt, 1e3 * s_ref, 1e3 * b_ref);
-  std::printf("| dt [s] | sinew | Bullet |\n| ---: | ---: | ---: |\n");
-  for (const double dt : {3e-4, 1e-3, common_dt(), 1.5e-3, 1.8e-3, 3e-3, 1e-2, 2e-2, 5e-2})
-    std::printf("| %.3g | %s | %s |\n", dt, cell(sinew_sag(dt), s_ref).c_str(), cell(bullet_sag(dt), b_ref).c_str());
+  for (const double t : {3e-4, 1e-3, dt, 1.5e-3, 1.8e-3, 3e-3, 1e-2, 2e-2, 5e-2}) {
+    std::printf("| %.3g | %s |", t, cell(sinew_sag(t), s_ref).c_str());
+    for (std::size_t i = 0; i < std::size(bullet_configs); ++i)
+      std::printf(" %s |", cell(bullet_sag(t, bullet_configs[i]), b_ref[i]).c_str());
+    std::printf("\n");
+  }
 }
 
 }  // namespace

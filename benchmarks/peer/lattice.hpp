@@ -28,11 +28,14 @@ inline sinew::SkinSpec<S> lattice(int n, bool grid = true) {
 template <class S, class Exec = sinew::Serial>
 using SkinScene = sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, Exec, sinew::ShapeMatchingSkin<S>>;
 
-/// The scene on the lattice, stepping under `exec` (Serial, or OpenMP with its threads).
+/// The scene on the lattice, stepping under `exec` (Serial, or OpenMP with its threads), under
+/// gravity g [m/s^2] (z down by default).
 template <class S, class Exec = sinew::Serial>
-inline std::unique_ptr<SkinScene<S, Exec>> sinew_scene(int n, double dt, bool grid = true, const Exec& exec = {}) {
+inline std::unique_ptr<SkinScene<S, Exec>> sinew_scene(int n, double dt, bool grid = true, const Exec& exec = {},
+                                                       const Eigen::Vector3d& g = {0, 0, -9.81}) {
   sinew::SceneOptions<S> o;
   o.dt = S(dt);
+  o.gravity = g.cast<S>();
   o.check_interval = 0;
   sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
   return std::make_unique<SkinScene<S, Exec>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)),
