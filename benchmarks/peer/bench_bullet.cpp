@@ -174,33 +174,50 @@ constexpr BulletConfig bullet_configs[] = {{"edges, pose matching", Links::edges
 void stability() {
   const int n = 10;
   const sinew::SkinSpec<double> rest = lattice<double>(n);
-  // each engine's largest displacement from the rest place after 2 simulated seconds under gravity
-  // g [m] (infinity after a blow-up)
-  auto sinew_sag = [&](double dt, const Eigen::Vector3d& g = {0, 0, -9.81}) {
-    auto scene = sinew_scene<double>(n, dt, true, sinew::Serial{}, g);
-    for (long k = 0; k < long(std::ceil(2 / dt)); ++k) scene->step();
-    const auto x = scene->template positions<0>();
+  // each engine's largest displacement from the rest place over the second of 2 simulated seconds
+  // under gravity g [m] (infinity after a blow-up): a body still moving at 2 s gives its largest
+  // excursion, not where its motion happens to be then
+  auto run_sag = [](double dt, auto&& step, auto&& worst) {
+    const long steps = long(std::ceil(2 / dt)), from = long(std::ceil(1 / dt));
     double w = 0;
-    for (sinew::index i = 0; i < x.size; ++i) {
-      const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
+    for (long k = 1; k <= steps; ++k) {
+      step();
+      if (k < from) continue;
+      const double d = worst();
       if (!std::isfinite(d)) return double(INFINITY);  // a blow-up (std::max would drop a NaN)
       w = std::max(w, d);
     }
     return w;
   };
+  auto sinew_sag = [&](double dt, const Eigen::Vector3d& g = {0, 0, -9.81}) {
+    auto scene = sinew_scene<double>(n, dt, true, sinew::Serial{}, g);
+    return run_sag(
+        dt, [&] { scene->step(); },
+        [&] {
+          const auto x = scene->template positions<0>();
+          double w = 0;
+          for (sinew::index i = 0; i < x.size; ++i) {
+            const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
+            if (!std::isfinite(d)) return double(INFINITY);
+            w = std::max(w, d);
+          }
+          return w;
+        });
+  };
   auto bullet_sag = [&](double dt, const BulletConfig& c, const Eigen::Vector3d& g = {0, 0, -9.81}) {
     BulletBody body(n, c.links, c.kMT, g);
-    for (long k = 0; k < long(std::ceil(2 / dt)); ++k) body.step(dt);
-    return body.worst(rest);
+    return run_sag(
+        dt, [&] { body.step(dt); }, [&] { return body.worst(rest); });
   };
-  // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place (the box is
-  // 9 cm tall; its sag under gravity is a few millimetres); the largest dt (bisection, 2 % wide) at
+  // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place over the
+  // second (the box is 9 cm tall; its sag under gravity is a few millimetres); the largest dt (bisection, 2 % wide) at
   // which each runs; steps of 1 s and more are not split
   const double dt = common_dt(),
                s = sinew::bench::largest_true([&](double t) { return sinew_sag(t) <= 0.1; }, 1e-5, 1e-3, 0.02, 1);
   std::printf(
-      "10 x 10 x 10 lattice, 2 s under gravity: the largest stable dt, and the largest displacement at dt %.3e s "
-      "and at that dt\n\n| engine | stable dt [s] | displacement at %.3e s | at the stable dt |\n"
+      "10 x 10 x 10 lattice, 2 s under gravity: the largest stable dt, and the largest displacement over the "
+      "second second at dt %.3e s and at that dt\n\n| engine | stable dt [s] | displacement at %.3e s | at the stable "
+      "dt |\n"
       "| --- | ---: | ---: | ---: |\n",
       dt, dt);
   std::printf("| sinew (ShapeMatchingSkin, semi-implicit; suggest_dt %.3e s) | %.3e | %.3g mm | %.3g mm |\n", dt, s,
@@ -223,8 +240,8 @@ void stability() {
   // grows softer as its step grows, so it stays bounded where the answer has gone
   const double ref_dt = 1e-4, s_ref = sinew_sag(ref_dt);
   double b_ref[std::size(bullet_configs)];
-  std::printf("\nlargest displacement after 2 s, against each engine's own at dt = %.0e s (sinew %.3g mm", ref_dt,
-              1e3 * s_ref);
+  std::printf("\nlargest displacement over the second second, against each engine's own at dt = %.0e s (sinew %.3g mm",
+              ref_dt, 1e3 * s_ref);
   for (std::size_t i = 0; i < std::size(bullet_configs); ++i) {
     b_ref[i] = bullet_sag(ref_dt, bullet_configs[i]);
     std::printf(", Bullet %s %.3g mm", bullet_configs[i].name, 1e3 * b_ref[i]);
