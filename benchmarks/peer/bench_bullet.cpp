@@ -3,10 +3,11 @@
 // points 1 cm apart, its bottom layer fixed, sagging under gravity. sinew: one ShapeMatchingSkin
 // element per cell (k_e = 1000 N/m, damping ratio 0.1), semi-implicit Euler, no collision, with
 // the grid kernels a box lattice takes and with the general kernels.
-// Bullet: the same nodes and masses, a link along every lattice edge (kLST = 1, one position
-// iteration), pose matching on (kMT = 0.2; Bullet's pose matching is one global shape match of
-// the whole body, not one per element), its collisions off. ns per node per step, and each
-// one's largest stable dt found by bisection, with the answer each gives at a range of dt.
+// Bullet: the same nodes and masses, links (kLST = 1, one position iteration) along every lattice
+// edge or along the edges of every cell's six tetrahedra (Links), pose matching on (kMT = 0.2;
+// Bullet's pose matching is one global shape match of the whole body, not one per element) or
+// off, its collisions off. ns per node per step, and each one's largest stable dt found by
+// bisection, with the answer each gives at a range of dt and under a sideways load.
 //   bench_bullet [--stability]    (--stability: the stable dt and the answers by dt only)
 #include <benchmark/benchmark.h>
 
@@ -210,16 +211,16 @@ void stability() {
         dt, [&] { body.step(dt); }, [&] { return body.worst(rest); });
   };
   // stable: 2 simulated seconds stay finite, every node within 10 cm of its rest place over the
-  // second (the box is 9 cm tall; its sag under gravity is a few millimetres); the largest dt (bisection, 2 % wide) at
-  // which each runs; steps of 1 s and more are not split
+  // second (the box is 9 cm tall; its sag under gravity is a few millimetres); the largest dt
+  // (bisection, 2 % wide) at which each runs; steps of 1 s and more are not split
   const double dt = common_dt(),
                s = sinew::bench::largest_true([&](double t) { return sinew_sag(t) <= 0.1; }, 1e-5, 1e-3, 0.02, 1);
   std::printf(
       "10 x 10 x 10 lattice, 2 s under gravity: the largest stable dt, and the largest displacement over the "
-      "second second at dt %.3e s and at that dt\n\n| engine | stable dt [s] | displacement at %.3e s | at the stable "
-      "dt |\n"
-      "| --- | ---: | ---: | ---: |\n",
-      dt, dt);
+      "second second at dt %.3e s and at that dt\n\n",
+      dt);
+  std::printf("| engine | stable dt [s] | displacement at %.3e s | at the stable dt |\n| --- | ---: | ---: | ---: |\n",
+              dt);
   std::printf("| sinew (ShapeMatchingSkin, semi-implicit; suggest_dt %.3e s) | %.3e | %.3g mm | %.3g mm |\n", dt, s,
               1e3 * sinew_sag(dt), 1e3 * sinew_sag(s));
   for (const BulletConfig& c : bullet_configs) {
@@ -248,7 +249,9 @@ void stability() {
   }
   std::printf("):\n\n| dt [s] | sinew |");
   for (const BulletConfig& c : bullet_configs) std::printf(" Bullet, %s |", c.name);
-  std::printf("\n| ---: | ---: | ---: | ---: | ---: |\n");
+  std::printf("\n| ---: | ---: |");
+  for (std::size_t i = 0; i < std::size(bullet_configs); ++i) std::printf(" ---: |");
+  std::printf("\n");
   auto cell = [](double got, double ref) {
     char out[64];
     if (!std::isfinite(got) || got > 1)
