@@ -1,11 +1,13 @@
 // The rotation fit against Eigen's JacobiSVD: the closest rotation U diag(1, 1, det(U V^T)) V^T,
 // for well-conditioned, near-degenerate and reflected matrices.
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <Eigen/SVD>
 #include <catch2/catch.hpp>
 #include <sinew/kernels/polar.hpp>
+#include <sinew/kernels/shape_matching.hpp>
 
 namespace {
 
@@ -138,4 +140,72 @@ TEST_CASE("rotation_step: the step of Mueller et al. (2016) turned by (1, omega 
   }
   CHECK(worst_q <= 1);
   CHECK(worst_omega <= 1);
+}
+
+TEST_CASE("rotation_turn: rotation_step's quaternion to a positive factor, and its matrix from 1 / |q|^2",
+          "[kernels][polar]") {
+  // rotation_turn leaves the turned quaternion unnormalised (K q + (2d - q . K q) q, 2d > 0 times
+  // the unit turn) and returns its squared norm; quaternion_matrix(q, 1 / |q|^2) is the matrix of
+  // q / |q|. Normalising the one and scaling the other round each entry by a few eps, so both
+  // agree with rotation_step and with the unit quaternion's matrix within 16 eps
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01;
+  std::uniform_real_distribution<double> log_scale(-3, 3);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (int k = 0; k < 2000; ++k) {
+    double a[9];
+    for (double& e : a) e = n01(rng);
+    const Eigen::Quaterniond q0 = Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized();
+    double w = q0.w(), x = q0.x(), y = q0.y(), z = q0.z();
+    double sw = w, sx = x, sy = y, sz = z;
+    sinew::kernels::rotation_step(a, sw, sx, sy, sz);
+    const double nn = sinew::kernels::rotation_turn(a, w, x, y, z);
+    CHECK(std::abs(nn - (w * w + x * x + y * y + z * z)) <= 4 * eps * nn);
+    const double s = 1 / std::sqrt(nn);
+    const Eigen::Vector4d unit(w * s, x * s, y * s, z * s), step(sw, sx, sy, sz);
+    CHECK((unit - step).cwiseAbs().maxCoeff() <= 16 * eps);
+    // the matrix of q / |q| from q's products and 1 / |q|^2, q scaled by 10^-3 to 10^3
+    const double f = std::pow(10.0, log_scale(rng));
+    const double qw = f * sw, qx = f * sx, qy = f * sy, qz = f * sz;
+    double R[9], U[9];
+    sinew::kernels::quaternion_matrix(qw, qx, qy, qz, 1 / (qw * qw + qx * qx + qy * qy + qz * qz), R);
+    sinew::kernels::quaternion_matrix(sw, sx, sy, sz, U);
+    const Eigen::Matrix3d expected = Eigen::Quaterniond(sw, sx, sy, sz).toRotationMatrix();
+    for (int e = 0; e < 9; ++e) {
+      CHECK(std::abs(R[e] - expected(e / 3, e % 3)) <= 16 * eps);
+      CHECK(std::abs(U[e] - expected(e / 3, e % 3)) <= 16 * eps);
+    }
+  }
+}
+
+TEST_CASE("rotation_steps_unnormalised: the steps with the last left unnormalised, none for a count of 0",
+          "[kernels][polar]") {
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n01;
+  const double eps = std::numeric_limits<double>::epsilon();
+  double a[9];
+  for (double& e : a) e = n01(rng);
+  const Eigen::Quaterniond q0 = Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized();
+  for (int iterations = 0; iterations <= 3; ++iterations) {
+    // the steps one at a time, normalised
+    double sw = q0.w(), sx = q0.x(), sy = q0.y(), sz = q0.z();
+    for (int it = 0; it < iterations; ++it) sinew::kernels::rotation_step(a, sw, sx, sy, sz);
+    double w = q0.w(), x = q0.x(), y = q0.y(), z = q0.z();
+    const double nn = sinew::kernels::rotation_steps_unnormalised<0>(a, w, x, y, z, iterations);
+    if (iterations == 0) {
+      // no step: q as it came, and its squared norm
+      CHECK((w == q0.w() && x == q0.x() && y == q0.y() && z == q0.z()));
+      CHECK(std::abs(nn - 1) <= 4 * eps);
+    }
+    const double s = 1 / std::sqrt(nn);
+    CHECK(std::abs(w * s - sw) <= 64 * eps);
+    CHECK(std::abs(x * s - sx) <= 64 * eps);
+    CHECK(std::abs(y * s - sy) <= 64 * eps);
+    CHECK(std::abs(z * s - sz) <= 64 * eps);
+  }
+  // the iteration count as a constant gives the same numbers
+  double w = q0.w(), x = q0.x(), y = q0.y(), z = q0.z(), w2 = w, x2 = x, y2 = y, z2 = z;
+  const double n2 = sinew::kernels::rotation_steps_unnormalised<2>(a, w, x, y, z, 2);
+  const double n0 = sinew::kernels::rotation_steps_unnormalised<0>(a, w2, x2, y2, z2, 2);
+  CHECK((n2 == n0 && w == w2 && x == x2 && y == y2 && z == z2));
 }

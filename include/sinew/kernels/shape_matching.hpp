@@ -73,6 +73,21 @@ SINEW_HD SINEW_INLINE void rotation_steps(const S (&a)[9], S& w, S& x, S& y, S& 
   }
 }
 
+/// rotation_steps with the last step's normalisation left to the caller (rotation_turn): (w, x, y,
+/// z) ends as a positive multiple of the fitted rotation, and the function returns its squared
+/// norm (the squared norm of q itself where there are no steps).
+template <int FixedIterations, class S>
+SINEW_HD SINEW_INLINE S rotation_steps_unnormalised(const S (&a)[9], S& w, S& x, S& y, S& z, int iterations) {
+  if constexpr (FixedIterations > 0) {
+    SINEW_UNROLL
+    for (int it = 1; it < FixedIterations; ++it) rotation_step(a, w, x, y, z);
+  } else {
+    if (iterations <= 0) return (w * w + x * x) + (y * y + z * z);
+    for (int it = 1; it < iterations; ++it) rotation_step(a, w, x, y, z);
+  }
+  return rotation_turn(a, w, x, y, z);
+}
+
 /// The gathers' last step (PointGoalAccel, GridGoalAccel) for component j of point i, from its
 /// summed pull f: a_ij = (share_i / m_i) (f - K_i x_ij - D_i v_ij) + g_j, with the point fields
 /// of the gather's args k.
@@ -152,13 +167,15 @@ struct ElementFit : ElementFitArgs<S> {
       const index s = l * elements + e;
       add_moment(a, px[l] - sx, py[l] - sy, pz[l] - sz, rx[s], ry[s], rz[s]);
     }
+    // the rotation q to a positive factor; R from it and 1 / |q|^2 (as GridFit's W)
     S w = f.qw[e], qi = f.qx[e], qj = f.qy[e], qk = f.qz[e];
-    rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
-    f.qw[e] = w, f.qx[e] = qi, f.qy[e] = qj, f.qz[e] = qk;
+    const S inv = S(1) / rotation_steps_unnormalised<FixedIterations>(a, w, qi, qj, qk, f.iterations);
+    const S s = detail::sqrt_hd(inv);
+    f.qw[e] = w * s, f.qx[e] = qi * s, f.qy[e] = qj * s, f.qz[e] = qk * s;
     f.cx[e] = sx, f.cy[e] = sy, f.cz[e] = sz;
     // each point's goal, the paper's Eq. 3: g = c + R r; stored as the pull k g + d mean velocity
     S R[9];
-    quaternion_matrix(w, qi, qj, qk, R);
+    quaternion_matrix(w, qi, qj, qk, inv, R);
     const S ke = f.k[e], de = f.damping[e];
     const S bx = de * ux, by = de * uy, bz = de * uz;
     SINEW_UNROLL
@@ -389,23 +406,27 @@ struct GridFit : GridFitArgs<S> {
     }
     const S sx = ctr[0], sy = ctr[1], sz = ctr[2], ux = u[0], uy = u[1], uz = u[2];
     const index n = f.cells;
+    // the rotation q, to a positive factor: W (below) takes q's products times 1 / |q|^2, so that
+    // it need not wait for the square root and the division that normalise the stored q
     S w = f.q[c], qi = f.q[n + c], qj = f.q[2 * n + c], qk = f.q[3 * n + c];
-    rotation_steps<FixedIterations>(a, w, qi, qj, qk, f.iterations);
-    f.q[c] = w, f.q[n + c] = qi, f.q[2 * n + c] = qj, f.q[3 * n + c] = qk;
+    const S inv = S(1) / rotation_steps_unnormalised<FixedIterations>(a, w, qi, qj, qk, f.iterations);
+    const S s = detail::sqrt_hd(inv);
+    f.q[c] = w * s, f.q[n + c] = qi * s, f.q[2 * n + c] = qj * s, f.q[3 * n + c] = qk * s;
     S W[9];  // W_a = k R e_a, component j at W[3 a + j]
     if constexpr (Axial) {
-      // k |e_a| times R's column a, R = quaternion_matrix's, with its factors 2 taken into
-      // t_a = 2 k |e_a|: 9 products, 9 sums and 9 multiplications where R and then k |e_a| R take 36
+      // k |e_a| times R's column a, R = quaternion_matrix's for the unit quaternion q / |q|, with
+      // its factors 2 taken into t_a = 2 k |e_a| and its 1 / |q|^2 applied last: 9 products, 9 sums
+      // and 18 multiplications
       const S xx = qi * qi, yy = qj * qj, zz = qk * qk, xy = qi * qj, xz = qi * qk, yz = qj * qk, wx = w * qi,
               wy = w * qj, wz = w * qk;
       const S kx = ke * f.edge[0], ky = ke * f.edge[4], kz = ke * f.edge[8];
       const S tx = kx + kx, ty = ky + ky, tz = kz + kz;
-      W[0] = kx - tx * (yy + zz), W[1] = tx * (xy + wz), W[2] = tx * (xz - wy);
-      W[3] = ty * (xy - wz), W[4] = ky - ty * (xx + zz), W[5] = ty * (yz + wx);
-      W[6] = tz * (xz + wy), W[7] = tz * (yz - wx), W[8] = kz - tz * (xx + yy);
+      W[0] = kx - inv * (tx * (yy + zz)), W[1] = inv * (tx * (xy + wz)), W[2] = inv * (tx * (xz - wy));
+      W[3] = inv * (ty * (xy - wz)), W[4] = ky - inv * (ty * (xx + zz)), W[5] = inv * (ty * (yz + wx));
+      W[6] = inv * (tz * (xz + wy)), W[7] = inv * (tz * (yz - wx)), W[8] = kz - inv * (tz * (xx + yy));
     } else {
       S R[9], ge[9];
-      quaternion_matrix(w, qi, qj, qk, R);
+      quaternion_matrix(w, qi, qj, qk, inv, R);
       SINEW_UNROLL
       for (int j = 0; j < 9; ++j) ge[j] = ke * f.edge[j];
       SINEW_UNROLL
@@ -415,16 +436,13 @@ struct GridFit : GridFitArgs<S> {
           W[3 * ax + j] = R[3 * j] * ge[3 * ax] + R[3 * j + 1] * ge[3 * ax + 1] + R[3 * j + 2] * ge[3 * ax + 2];
       }
     }
-    S gsum[3] = {ke * sx + de * ux, ke * sy + de * uy, ke * sz + de * uz};
     SINEW_UNROLL
-    for (int ax = 0; ax < 3; ++ax) {
-      SINEW_UNROLL
-      for (int j = 0; j < 3; ++j) {
-        f.goal[(3 + 3 * ax + j) * n + c] = W[3 * ax + j];
-        gsum[j] += S(0.5) * W[3 * ax + j];
-      }
-    }
-    f.goal[c] = gsum[0], f.goal[n + c] = gsum[1], f.goal[2 * n + c] = gsum[2];
+    for (int j = 0; j < 9; ++j) f.goal[(3 + j) * n + c] = W[j];
+    // G = k c + d u + (W_x + W_y + W_z) / 2: two dependent additions and a multiply-add after the
+    // last W, where adding each W into G takes three multiply-adds
+    const S base[3] = {ke * sx + de * ux, ke * sy + de * uy, ke * sz + de * uz};
+    SINEW_UNROLL
+    for (int j = 0; j < 3; ++j) f.goal[j * n + c] = base[j] + S(0.5) * ((W[j] + W[3 + j]) + W[6 + j]);
   }
 };
 
