@@ -61,30 +61,17 @@ SINEW_HD SINEW_INLINE void add_moment(S (&a)[9], S dx, S dy, S dz, S r0, S r1, S
   a[6] += dz * r0, a[7] += dz * r1, a[8] += dz * r2;
 }
 
-/// The fits' rotation steps on (w, x, y, z) for the moment matrix a: FixedIterations of them
-/// (a constant, so that the loop over elements vectorises), or `iterations` where it is 0.
-template <int FixedIterations, class S>
-SINEW_HD SINEW_INLINE void rotation_steps(const S (&a)[9], S& w, S& x, S& y, S& z, int iterations) {
-  if constexpr (FixedIterations > 0) {
-    SINEW_UNROLL
-    for (int it = 0; it < FixedIterations; ++it) rotation_step(a, w, x, y, z);
-  } else {
-    for (int it = 0; it < iterations; ++it) rotation_step(a, w, x, y, z);
-  }
-}
-
-/// rotation_steps with the last step's normalisation left to the caller (rotation_turn): (w, x, y,
-/// z) ends as a positive multiple of the fitted rotation, and the function returns its squared
-/// norm (the squared norm of q itself where there are no steps).
+/// The fits' rotation steps on (w, x, y, z) for the moment matrix a: FixedIterations of them (a
+/// constant, so that the loop over elements vectorises), or `iterations` where it is 0, the last
+/// one's normalisation left to the caller (rotation_turn): (w, x, y, z) ends as a positive
+/// multiple of the fitted rotation, and the function returns its squared norm (the squared norm
+/// of q itself where there are no steps).
 template <int FixedIterations, class S>
 SINEW_HD SINEW_INLINE S rotation_steps_unnormalised(const S (&a)[9], S& w, S& x, S& y, S& z, int iterations) {
-  if constexpr (FixedIterations > 0) {
-    SINEW_UNROLL
-    for (int it = 1; it < FixedIterations; ++it) rotation_step(a, w, x, y, z);
-  } else {
-    if (iterations <= 0) return (w * w + x * x) + (y * y + z * z);
-    for (int it = 1; it < iterations; ++it) rotation_step(a, w, x, y, z);
-  }
+  const int steps = FixedIterations > 0 ? FixedIterations : iterations;
+  if (FixedIterations == 0 && steps <= 0) return (w * w + x * x) + (y * y + z * z);
+  SINEW_UNROLL
+  for (int it = 1; it < steps; ++it) rotation_step(a, w, x, y, z);
   return rotation_turn(a, w, x, y, z);
 }
 
