@@ -68,10 +68,14 @@ SINEW_HD SINEW_INLINE void add_moment(S (&a)[9], S dx, S dy, S dz, S r0, S r1, S
 /// of q itself where there are no steps).
 template <int FixedIterations, class S>
 SINEW_HD SINEW_INLINE S rotation_steps_unnormalised(const S (&a)[9], S& w, S& x, S& y, S& z, int iterations) {
-  const int steps = FixedIterations > 0 ? FixedIterations : iterations;
-  if (FixedIterations == 0 && steps <= 0) return (w * w + x * x) + (y * y + z * z);
-  SINEW_UNROLL
-  for (int it = 1; it < steps; ++it) rotation_step(a, w, x, y, z);
+  if constexpr (FixedIterations > 0) {
+    SINEW_UNROLL
+    for (int it = 1; it < FixedIterations; ++it) rotation_step(a, w, x, y, z);
+  } else {
+    // a count known at run time only: no unrolling (the loop over elements stays scalar anyway)
+    if (iterations <= 0) return (w * w + x * x) + (y * y + z * z);
+    for (int it = 1; it < iterations; ++it) rotation_step(a, w, x, y, z);
+  }
   return rotation_turn(a, w, x, y, z);
 }
 
