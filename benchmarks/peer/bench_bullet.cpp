@@ -42,6 +42,19 @@ using namespace sinew::bench::peer;
 /// global pose match; the tetrahedra's links hold each cell's shape, as sinew's elements do.
 enum class Links { edges, tetrahedra };
 
+/// The largest distance of a point from its rest place [m], position(i) the place of point i of the
+/// rest lattice's; infinity where one is not finite (std::max would drop a NaN).
+template <class Position>
+double largest_displacement(const sinew::SkinSpec<double>& rest, const Position& position) {
+  double w = 0;
+  for (std::size_t i = 0; i < rest.points.size(); ++i) {
+    const double d = (position(sinew::index(i)) - rest.points[i]).norm();
+    if (!std::isfinite(d)) return INFINITY;
+    w = std::max(w, d);
+  }
+  return w;
+}
+
 /// Bullet's world with one soft body on the same lattice; kMT the pose matching's stiffness, g the
 /// gravity [m/s^2].
 struct BulletBody {
@@ -93,16 +106,10 @@ struct BulletBody {
   void step(double dt) { world.stepSimulation(btScalar(dt), 0, btScalar(dt)); }
   /// Largest distance of a node from its rest position [m], or infinity if not finite.
   double worst(const sinew::SkinSpec<double>& rest) const {
-    double w = 0;
-    for (int i = 0; i < body->m_nodes.size(); ++i) {
-      const btVector3& p = body->m_nodes[i].m_x;
-      const double d = std::sqrt(std::pow(p.x() - rest.points[std::size_t(i)].x(), 2) +
-                                 std::pow(p.y() - rest.points[std::size_t(i)].y(), 2) +
-                                 std::pow(p.z() - rest.points[std::size_t(i)].z(), 2));
-      if (!std::isfinite(d)) return INFINITY;
-      w = std::max(w, d);
-    }
-    return w;
+    return largest_displacement(rest, [&](sinew::index i) {
+      const btVector3& p = body->m_nodes[int(i)].m_x;
+      return Eigen::Vector3d(p.x(), p.y(), p.z());
+    });
   }
 };
 
@@ -196,13 +203,7 @@ void stability() {
         dt, [&] { scene->step(); },
         [&] {
           const auto x = scene->template positions<0>();
-          double w = 0;
-          for (sinew::index i = 0; i < x.size; ++i) {
-            const double d = (x.get(i) - rest.points[std::size_t(i)]).norm();
-            if (!std::isfinite(d)) return double(INFINITY);
-            w = std::max(w, d);
-          }
-          return w;
+          return largest_displacement(rest, [&](sinew::index i) { return x.get(i); });
         });
   };
   auto bullet_sag = [&](double dt, const BulletConfig& c, const Eigen::Vector3d& g = {0, 0, -9.81}) {
