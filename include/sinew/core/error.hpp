@@ -1,4 +1,5 @@
-// The exceptions sinew throws on the host: bad input at set-up, and a run that went unstable.
+// The exceptions sinew throws on the host: bad input at set-up, an output that cannot be written,
+// and a run that went unstable.
 #pragma once
 
 #include <stdexcept>
@@ -17,6 +18,13 @@ class Error : public std::runtime_error {
 
 /// Input that cannot describe a physical model (negative mass, dt <= 0, unknown bone, ...).
 class InvalidInput : public Error {
+ public:
+  using Error::Error;
+};
+
+/// An output file that cannot be written (a missing folder, no permission, a full disk); the
+/// message names the file.
+class OutputError : public Error {
  public:
   using Error::Error;
 };

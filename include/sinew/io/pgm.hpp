@@ -27,12 +27,13 @@ struct ImageFile {
   std::size_t data_offset = 0;
 };
 
-/// Reads a binary PGM (Netpbm P5, maxval 1..255). Throws InvalidInput naming the file and the
-/// byte offset for a bad header, a maxval above 255, or truncated pixel data.
+/// Parses the bytes `b` of a binary PGM (Netpbm P5, maxval 1..255); `name` names it in errors.
+/// Throws InvalidInput naming the file and the byte offset for a bad header, a maxval above 255,
+/// more pixels than `limits.max_voxels`, and pixel data that are truncated or followed by other
+/// bytes (a second image). The pixels are the stored values, whatever the maxval.
 /// Format: netpbm.sourceforge.net/doc/pgm.html.
-inline ImageFile read_pgm(const std::filesystem::path& path) {
-  const std::vector<std::uint8_t> b = read_bytes(path);
-  const std::string who = path.string() + ": ";
+inline ImageFile parse_pgm(const std::vector<std::uint8_t>& b, const std::string& name, const LoadLimits& limits = {}) {
+  const std::string who = name + ": ";
   std::size_t at = 0;
   auto fail = [&](const std::string& what) -> void {
     throw InvalidInput(who + what + " at byte offset " + std::to_string(at));
@@ -54,14 +55,14 @@ inline ImageFile read_pgm(const std::filesystem::path& path) {
       }
     }
   };
-  auto field = [&](const char* name) {
+  auto field = [&](const char* what) {
     skip();
-    if (at >= b.size()) fail(std::string("truncated header: no ") + name);
-    if (!std::isdigit(b[at])) fail(std::string("corrupt header: ") + name + " is not a number");
+    if (at >= b.size()) fail(std::string("truncated header: no ") + what);
+    if (!std::isdigit(b[at])) fail(std::string("corrupt header: ") + what + " is not a number");
     long v = 0;
     while (at < b.size() && std::isdigit(b[at])) {
       v = v * 10 + (b[at] - '0');
-      if (v > 1000000) fail(std::string("corrupt header: ") + name + " is too large");
+      if (v > 1000000) fail(std::string("corrupt header: ") + what + " is too large");
       ++at;
     }
     return v;
@@ -69,18 +70,30 @@ inline ImageFile read_pgm(const std::filesystem::path& path) {
   const long w = field("width"), h = field("height"), maxval = field("maxval");
   if (w <= 0 || h <= 0) fail("corrupt header: width and height must be positive");
   if (maxval < 1 || maxval > 255) fail("maxval " + std::to_string(maxval) + " is not 1..255 (only 8-bit images)");
+  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  if (n > limits.max_voxels)
+    fail(std::to_string(w) + " x " + std::to_string(h) + " pixels are more than the " +
+         std::to_string(limits.max_voxels) + " a stack may have here (LoadLimits::max_voxels)");
   if (at >= b.size() || !std::isspace(b[at])) fail("truncated header: no whitespace before the pixel data");
   ++at;  // exactly one whitespace byte
-  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  const std::string size = std::to_string(w) + " x " + std::to_string(h) + " needs " + std::to_string(n) +
+                           " bytes of pixel data from byte offset " + std::to_string(at);
   if (b.size() - at < n)
-    throw InvalidInput(who + "truncated: " + std::to_string(w) + " x " + std::to_string(h) + " needs " +
-                       std::to_string(n) + " bytes of pixel data from byte offset " + std::to_string(at) +
-                       ", the file has " + std::to_string(b.size() - at));
+    throw InvalidInput(who + "truncated: " + size + ", the file has " + std::to_string(b.size() - at));
+  if (b.size() - at > n)
+    throw InvalidInput(who + size + ", the file has " + std::to_string(b.size() - at - n) +
+                       " more (a second image, or a header that does not match the data)");
   ImageFile f;
   f.image.width = int(w), f.image.height = int(h);
-  f.image.pixels.assign(b.begin() + std::ptrdiff_t(at), b.begin() + std::ptrdiff_t(at + n));
+  f.image.pixels.assign(b.begin() + std::ptrdiff_t(at), b.end());
   f.data_offset = at;
   return f;
+}
+
+/// Reads the binary PGM at `path` (parse_pgm); the file must be a regular file of at most
+/// `limits.max_file_bytes`.
+inline ImageFile read_pgm(const std::filesystem::path& path, const LoadLimits& limits = {}) {
+  return parse_pgm(read_bytes(path, limits.max_file_bytes), detail::printable(path), limits);
 }
 
 /// Writes a binary PGM (maxval 255), by way of a temporary name.

@@ -83,8 +83,8 @@ struct Recording {
 /// The interval between frames: 1 / fps, widened so that a run of `duration` seconds takes no
 /// more than `max_frames` frames (the first at t = 0, the last at or before the end).
 inline double frame_interval(double duration, double fps, int max_frames) {
-  detail::require(fps > 0 && max_frames >= 2 && duration > 0,
-                  "frame_interval: needs fps > 0, max_frames >= 2 and a positive duration");
+  sinew::detail::require(fps > 0 && max_frames >= 2 && duration > 0,
+                         "frame_interval: needs fps > 0, max_frames >= 2 and a positive duration");
   return std::max(1 / fps, duration / double(max_frames - 1));
 }
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -11,8 +13,10 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <new>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "sinew/core/error.hpp"
@@ -70,102 +74,199 @@ inline constexpr const char* kind_names[] = {"background", "bone", "muscle", "fa
 
 inline const char* kind_name(TissueKind k) { return kind_names[static_cast<int>(k)]; }
 
-/// Parses a manifest; throws InvalidInput naming the file and line of the first problem.
-inline Manifest read_manifest(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InvalidInput(path.string() + ": cannot open for reading");
+namespace detail {
+
+/// `word` as a finite number, all of it (no trailing characters, no hex, inf or nan).
+inline bool parse_number(const std::string& word, double& out) {
+  if (word.empty() || word.size() > 64) return false;
+  const char* first = word.data();
+  if (*first == '+') ++first;  // from_chars takes no plus sign
+  double v = 0;
+  const auto [end, ec] = std::from_chars(first, word.data() + word.size(), v, std::chars_format::general);
+  if (ec != std::errc() || end != word.data() + word.size() || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+/// A bone's or muscle's name: letters, digits, '_', '-' and '.', at most 64 of them (names appear
+/// in messages, in the .glb's JSON and in file names).
+inline bool valid_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (const char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') return false;
+  return true;
+}
+
+}  // namespace detail
+
+/// Parses a manifest's `text`, read from `path` (image paths are relative to its folder). The
+/// grammar is strict (docs/slices.md): `sinew-slices 1` first and once; `spacing` once, each value
+/// within [limits.min_spacing, limits.max_spacing]; `origin` at most once, within
+/// limits.max_origin; one `volume` or `slice` lines, not both; no words beyond a statement's;
+/// numbers written whole. Throws InvalidInput naming the file and line of the first problem.
+inline Manifest parse_manifest(const std::string& text, const std::filesystem::path& path,
+                               const LoadLimits& limits = {}) {
   Manifest m;
   m.path = path;
-  std::string raw;
-  std::size_t line_no = 0, spacing_line = 0;
+  const std::string file = detail::printable(path);
+  std::size_t line_no = 0, spacing_line = 0, origin_line = 0, volume_line = 0, first_slice_line = 0;
   const std::filesystem::path dir = path.parent_path();
-  while (std::getline(in, raw)) {
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t eol = std::min(text.find('\n', at), text.size());
+    const std::string raw = text.substr(at, eol - at);
+    at = eol + 1;
     ++line_no;
-    const std::string where = path.string() + ": line " + std::to_string(line_no) + ": ";
-    std::istringstream s(raw.substr(0, raw.find('#')));
-    std::string key;
-    if (!(s >> key)) continue;
-    std::string extra;
+    const std::string where = file + ": line " + std::to_string(line_no) + ": ";
+    if (raw.find('\0') != std::string::npos) throw InvalidInput(where + "a NUL byte (a manifest is text)");
+    const std::vector<std::string> w = detail::words(raw.substr(0, raw.find('#')));
+    if (w.empty()) continue;
+    const std::string& key = w[0];
+    // a statement of min_words to max_words after its key, or an error naming what it needs
+    auto expect = [&](std::size_t min_words, std::size_t max_words, const std::string& needs) {
+      if (w.size() - 1 < min_words) throw InvalidInput(where + key + " needs " + needs);
+      if (w.size() - 1 > max_words)
+        throw InvalidInput(where + "unexpected '" + w[max_words + 1] + "' after the " + key + " statement (" + key +
+                           " takes " + needs + ")");
+    };
+    auto three_numbers = [&](const std::string& needs) {
+      expect(3, 3, needs);
+      std::array<double, 3> v{};
+      for (std::size_t i = 0; i < 3; ++i)
+        if (!detail::parse_number(w[i + 1], v[i]))
+          throw InvalidInput(where + key + " needs " + needs + ", not '" + w[i + 1] + "'");
+      return v;
+    };
+    auto out_of_range = [&](const char* what, double x, const std::string& range) {
+      std::ostringstream text_of;
+      text_of << what << ' ' << x << " m is " << range << " (LoadLimits)";
+      return InvalidInput(where + text_of.str());
+    };
     if (m.version == 0 && key != "sinew-slices")
       throw InvalidInput(where + "the first statement must be 'sinew-slices 1' (the format and its version)");
     if (key == "sinew-slices") {
-      if (!(s >> m.version) || m.version != 1)
-        throw InvalidInput(where + "format version " + std::to_string(m.version) +
-                           " is not 1, the one this sinew reads");
+      if (m.version != 0) throw InvalidInput(where + "a second 'sinew-slices' line (the version is given once, first)");
+      expect(1, 1, "its format version");
+      if (w[1] != "1") throw InvalidInput(where + "format version " + w[1] + " is not 1, the one this sinew reads");
+      m.version = 1;
     } else if (key == "spacing") {
-      double x = 0, y = 0, z = 0;
-      if (!(s >> x >> y >> z) || !(x > 0) || !(y > 0) || !(z > 0) || (s >> extra))
-        throw InvalidInput(where + "spacing needs three positive numbers in metres (x, y, z)");
-      m.spacing = {x, y, z};
+      if (spacing_line)
+        throw InvalidInput(where + "a second spacing (the first is on line " + std::to_string(spacing_line) + ")");
+      const std::string needs = "three positive numbers in metres (x, y, z)";
+      const std::array<double, 3> v = three_numbers(needs);
+      for (const double x : v)
+        if (!(x > 0)) throw InvalidInput(where + "spacing needs " + needs);
+      std::ostringstream range;
+      range << "outside " << limits.min_spacing << " to " << limits.max_spacing
+            << " m, the voxel sizes of a body; the spacing is in metres";
+      for (const double x : v)
+        if (x < limits.min_spacing || x > limits.max_spacing) throw out_of_range("spacing", x, range.str());
+      m.spacing = v;
       spacing_line = line_no;
     } else if (key == "origin") {
-      double x = 0, y = 0, z = 0;
-      if (!(s >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || (s >> extra))
-        throw InvalidInput(where + "origin needs three finite numbers in metres (x, y, z)");
-      m.origin = {x, y, z};
+      if (origin_line)
+        throw InvalidInput(where + "a second origin (the first is on line " + std::to_string(origin_line) + ")");
+      const std::array<double, 3> v = three_numbers("three finite numbers in metres (x, y, z)");
+      std::ostringstream range;
+      range << "farther than " << limits.max_origin << " m from the model's frame";
+      for (const double x : v)
+        if (std::abs(x) > limits.max_origin) throw out_of_range("origin", x, range.str());
+      m.origin = v;
+      origin_line = line_no;
     } else if (key == "label") {
-      int value = -1;
-      std::string kind, name;
-      if (!(s >> value) || value < 0 || value > 255) throw InvalidInput(where + "a label is a number 0..255");
-      if (!(s >> kind)) throw InvalidInput(where + "label " + std::to_string(value) + " needs a tissue kind");
+      expect(2, 3, "a number 0..255, a tissue kind and, for a bone or muscle, a name");
+      std::uint64_t value = 0;
+      if (!detail::parse_count(w[1], 255, value))
+        throw InvalidInput(where + "a label is a number 0..255, not '" + w[1] + "'");
+      const std::string& kind = w[2];
       LabelInfo info;
       info.line = line_no;
       const auto* named = std::find(std::begin(kind_names), std::end(kind_names), kind);
       if (named == std::end(kind_names))
         throw InvalidInput(where + "tissue kind '" + kind + "' is not background, bone, muscle, fat or skin");
       info.kind = static_cast<TissueKind>(named - std::begin(kind_names));
-      s >> name;
+      const std::string name = w.size() > 3 ? w[3] : std::string();
       if ((info.kind == TissueKind::bone || info.kind == TissueKind::muscle) && name.empty())
         throw InvalidInput(where + "a " + kind + " label needs a name (e.g. femur, biceps_femoris_long)");
+      if (!name.empty() && !detail::valid_name(name))
+        throw InvalidInput(where + "the name '" + name + "' is not 1 to 64 letters, digits, '_', '-' or '.'");
       info.name = name.empty() ? kind : name;
-      if (s >> extra) throw InvalidInput(where + "unexpected '" + extra + "' after the label's name");
-      if (m.labels.count(value))
-        throw InvalidInput(where + "label " + std::to_string(value) + " was declared on line " +
-                           std::to_string(m.labels[value].line));
+      const int label = int(value);
+      if (m.labels.count(label))
+        throw InvalidInput(where + "label " + std::to_string(label) + " was declared on line " +
+                           std::to_string(m.labels[label].line));
       for (const auto& [v, other] : m.labels)
         if (other.name == info.name && info.kind != TissueKind::background)
           throw InvalidInput(where + "the name '" + info.name + "' is label " + std::to_string(v) + " already");
-      m.labels[value] = info;
+      m.labels[label] = info;
     } else if (key == "slice") {
-      std::string file;
-      if (!(s >> file)) throw InvalidInput(where + "slice needs a file name");
-      m.slices.push_back(dir / file);
+      expect(1, 1, "a file name (without spaces)");
+      if (volume_line)
+        throw InvalidInput(where + "a slice, but line " + std::to_string(volume_line) +
+                           " names a volume; give either slice lines or one volume line");
+      if (m.slices.size() >= limits.max_slices)
+        throw InvalidInput(where + "more than the " + std::to_string(limits.max_slices) +
+                           " slices a stack may have here (LoadLimits::max_slices)");
+      if (m.slices.empty()) first_slice_line = line_no;
+      m.slices.push_back(dir / w[1]);
     } else if (key == "volume") {
-      std::string file;
-      if (!(s >> file)) throw InvalidInput(where + "volume needs a file name");
-      m.volume = dir / file;
+      expect(1, 1, "a file name (without spaces)");
+      if (volume_line)
+        throw InvalidInput(where + "a second volume (the first is on line " + std::to_string(volume_line) + ")");
+      if (first_slice_line)
+        throw InvalidInput(where + "a volume, but line " + std::to_string(first_slice_line) +
+                           " names a slice; give either slice lines or one volume line");
+      m.volume = dir / w[1];
+      volume_line = line_no;
     } else {
       throw InvalidInput(where + "unknown statement '" + key +
                          "' (sinew-slices, spacing, origin, label, slice, volume)");
     }
   }
-  const std::string who = path.string() + ": ";
-  if (m.version == 0) throw InvalidInput(who + "empty manifest (no 'sinew-slices 1')");
+  const std::string who = file + ": ";
+  if (m.version == 0) throw InvalidInput(who + "no statement (a manifest starts with 'sinew-slices 1')");
   if (spacing_line == 0) throw InvalidInput(who + "no spacing statement");
   if (m.labels.empty()) throw InvalidInput(who + "no label statements");
-  if (m.slices.empty() == m.volume.empty()) throw InvalidInput(who + "give either slice lines or one volume line");
+  if (m.slices.empty() && m.volume.empty()) throw InvalidInput(who + "give either slice lines or one volume line");
   return m;
 }
 
-/// Loads the stack a manifest names and checks it: every image readable and whole, every slice
-/// of one size, every label known to the manifest, and every declared tissue (other than
-/// background) present in some slice. Throws InvalidInput naming the file, and the line, pixel
-/// or byte offset.
-inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
+/// Reads and parses the manifest at `path` (parse_manifest): a regular file of at most
+/// `limits.max_manifest_bytes`.
+inline Manifest read_manifest(const std::filesystem::path& path, const LoadLimits& limits = {}) {
+  const std::vector<std::uint8_t> b = read_bytes(path, limits.max_manifest_bytes);
+  return parse_manifest(std::string(b.begin(), b.end()), path, limits);
+}
+
+namespace detail {
+
+/// load_slice_stack's work, whose allocation and file-system failures it names.
+inline SliceStack load_checked(const std::filesystem::path& manifest_path, const LoadLimits& limits) {
   SliceStack st;
-  st.manifest = read_manifest(manifest_path);
+  st.manifest = read_manifest(manifest_path, limits);
   const Manifest& m = st.manifest;
   std::vector<std::size_t> offsets;  // where each slice's pixels start in its file
   if (!m.volume.empty()) {
-    Volume v = read_nrrd(m.volume);
+    Volume v = read_nrrd(m.volume, limits);
+    if (std::uint64_t(v.size[2]) > limits.max_slices)
+      throw InvalidInput(printable(m.volume) + ": " + std::to_string(v.size[2]) + " slices, more than the " +
+                         std::to_string(limits.max_slices) + " a stack may have here (LoadLimits::max_slices)");
     st.size = v.size;
     st.labels = std::move(v.data);
   } else {
     for (std::size_t k = 0; k < m.slices.size(); ++k) {
       const std::string ext = m.slices[k].extension().string();
-      ImageFile f = ext == ".png" || ext == ".PNG" ? read_png(m.slices[k]) : read_pgm(m.slices[k]);
+      ImageFile f = ext == ".png" || ext == ".PNG" ? read_png(m.slices[k], limits) : read_pgm(m.slices[k], limits);
       if (k == 0) {
+        // the whole stack's size from the first slice, before the others are read
+        const std::uint64_t voxels = std::uint64_t(f.image.width) * std::uint64_t(f.image.height) * m.slices.size();
+        if (voxels > limits.max_voxels)
+          throw InvalidInput(printable(m.path) + ": " + std::to_string(m.slices.size()) + " slices of " +
+                             std::to_string(f.image.width) + " x " + std::to_string(f.image.height) + " pixels are " +
+                             std::to_string(voxels) + " voxels, more than the " + std::to_string(limits.max_voxels) +
+                             " a stack may have here (LoadLimits::max_voxels)");
         st.size = {f.image.width, f.image.height, int(m.slices.size())};
+        st.labels.reserve(std::size_t(voxels));
       } else if (f.image.width != st.size[0] || f.image.height != st.size[1]) {
         throw InvalidInput(m.slices[k].string() + ": " + std::to_string(f.image.width) + " x " +
                            std::to_string(f.image.height) + " pixels, but " + m.slices[0].string() + " has " +
@@ -199,6 +300,24 @@ inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path) {
       throw InvalidInput(m.path.string() + ": line " + std::to_string(info.line) + ": label " + std::to_string(label) +
                          " (" + kind_name(info.kind) + " " + info.name + ") appears in no slice");
   return st;
+}
+
+}  // namespace detail
+
+/// Loads the stack a manifest names and checks it: every image a regular file, readable and whole,
+/// every slice of one size, at most `limits.max_voxels` voxels in all (checked from the first
+/// slice, before the others are read), every label known to the manifest, and every declared
+/// tissue (other than background) present in some slice. Throws InvalidInput naming the file, and
+/// the line, pixel or byte offset; an allocation that fails (the machine's memory: the limits bound
+/// what a file can ask for) is an InvalidInput naming the manifest too.
+inline SliceStack load_slice_stack(const std::filesystem::path& manifest_path, const LoadLimits& limits = {}) {
+  try {
+    return detail::load_checked(manifest_path, limits);
+  } catch (const std::bad_alloc&) {
+    throw InvalidInput(detail::printable(manifest_path) + ": not enough memory to load the stack");
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw InvalidInput(detail::printable(manifest_path) + ": " + e.what());
+  }
 }
 
 /// Writes `stack` to `folder` as the loader reads it: one binary PGM a slice (slice_000.pgm, ...)
