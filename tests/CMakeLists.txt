@@ -230,6 +230,10 @@ if(TARGET knee_flexion)
     "animation: the viewer plays the .glb in headless Chromium"
     "animation: meshio reads back every file of the ParaView series")
   set_tests_properties(${anim_tests} PROPERTIES FIXTURES_REQUIRED animation SKIP_RETURN_CODE 77)
+  # the example's run contract: what it refuses, with which exit code (docs/reliability.md)
+  add_test(NAME "run contract: a run that cannot be right exits with its code and one error line"
+    COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/contract
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/io/run_contract.cmake)
   # a run that goes unstable keeps the frames before the failure, and says where it stopped
   add_test(NAME "animation: an unstable run writes the frames before the failure"
     COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/unstable -DNODE=${SINEW_NODE}

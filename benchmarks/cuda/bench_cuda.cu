@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -276,7 +277,7 @@ void BM_CudaSceneStep(benchmark::State& st) {
   const int n = int(std::lround(std::cbrt(double(st.range(0) << 20))));
   sinew::SceneOptions<S> o;
   o.dt = S(5e-4);
-  o.check_interval = 0;
+  o.check_interval = std::numeric_limits<sinew::index>::max();  // no check within the timed steps
   sinew::DeviceScene<sinew::CudaDevice, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::ShapeMatchingSkin<S>>
       scene(sinew::Skeleton<S>{}, o,
             sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, S(0.01), S(500), S(0.05), S(0.001))));

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -138,7 +139,7 @@ Snapshot run_chain(S T, S dt) {
   sinew::Skeleton<S> sk(sinew::BoneSpec<S>{"ground"});
   sinew::SceneOptions<S> o;
   o.dt = dt;
-  o.check_interval = 0;
+  o.check_interval = std::numeric_limits<sinew::index>::max();  // no check within the timed steps
   sinew::Scene<I, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(sk, o, chain_muscle());
   scene.template tissue<0>().set_activation(0, 0.5);
   // start from a sagging chain: every inner point 1 cm sideways, so that it swings as it pulls

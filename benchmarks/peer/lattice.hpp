@@ -4,6 +4,7 @@
 // ratio 0.1, one warm-started rotation iteration an evaluation), semi-implicit Euler, no collision.
 #pragma once
 
+#include <limits>
 #include <memory>
 
 #include <sinew/sinew.hpp>
@@ -36,7 +37,7 @@ inline std::unique_ptr<SkinScene<S, Exec>> sinew_scene(int n, double dt, bool gr
   sinew::SceneOptions<S> o;
   o.dt = S(dt);
   o.gravity = g.cast<S>();
-  o.check_interval = 0;
+  o.check_interval = std::numeric_limits<sinew::index>::max();  // no check within the timed steps
   sinew::Skeleton<S> ground(sinew::BoneSpec<S>{"ground"});
   return std::make_unique<SkinScene<S, Exec>>(ground, o, sinew::ShapeMatchingSkin<S>(lattice<S>(n, grid)),
                                               sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);

@@ -2,6 +2,8 @@
 // the same work: the spring-chain accelerations and a symplectic Euler update. What the scene
 // leaves out must cost nothing. Scaling of a muscle and a skin scene over size and threads, and
 // the knee scene in simulated seconds per wall second.
+#include <limits>
+
 #include <sinew/sinew.hpp>
 
 #include "../support.hpp"
@@ -30,7 +32,7 @@ std::vector<sinew::MuscleSpec<S>> chains(int count) {
 void BM_MuscleScene(benchmark::State& state) {
   sinew::SceneOptions<S> o;
   o.dt = 1e-4;
-  o.check_interval = 0;
+  o.check_interval = std::numeric_limits<sinew::index>::max();  // no check within the timed steps
   sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
       sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>(chains(int(state.range(0)))));
   for (auto _ : state) scene.step();
@@ -51,7 +53,7 @@ OpenMPRun step_openmp(benchmark::State& state, Tissue tissue, const sinew::OpenM
   using T = typename Tissue::scalar;
   sinew::SceneOptions<T> o;
   o.dt = T(1e-4);
-  o.check_interval = 0;
+  o.check_interval = std::numeric_limits<sinew::index>::max();  // no check within the timed steps
   sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::OpenMP, Tissue> scene(
       sinew::Skeleton<T>{}, o, std::move(tissue), sinew::SemiImplicitEuler{}, sinew::NoCollision{}, exec);
   for (auto _ : state) scene.step();

@@ -6,14 +6,18 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <string>
+#include <system_error>
+#include <utility>
 #include <vector>
 
 #include <sinew/sinew.hpp>
@@ -23,12 +27,17 @@ namespace {
 using S = double;
 using Clock = std::chrono::steady_clock;
 
+/// The step when --dt is not given, unless suggest_dt is smaller [s].
+constexpr S default_dt = 6e-4;
+
 struct Args {
-  std::string input;    // manifest or folder; empty: generate the phantom
-  S duration = 3.0;     // [s]
-  S dt = 6e-4;          // [s]
-  S activation = 0.85;  // peak activation of the biceps femoris
-  S report = 0.1;       // table interval [s]
+  std::string input;        // manifest or folder; empty: generate the phantom
+  S duration = 3.0;         // [s]
+  S dt = 0;                 // [s]; 0: default_dt, or suggest_dt where that is smaller
+  bool any_dt = false;      // --any-dt: run a dt above the stable step (the checks stop it if it diverges)
+  int check_interval = 10;  // the scene's checks every this many steps, and before every output
+  S activation = 0.85;      // peak activation of the biceps femoris
+  S report = 0.1;           // table interval [s]
   std::string out = "out/knee";
   std::string integrator = "semi-implicit";
   std::string collision = "projection";
@@ -59,7 +68,12 @@ void usage() {
       "\n"
       "Run\n"
       "  --duration S       simulated time in seconds (default 3)\n"
-      "  --dt S             time step in seconds (default 6e-4)\n"
+      "  --dt S             time step in seconds (default 6e-4, or suggest_dt where that is\n"
+      "                     smaller); a dt above the integrator's stable step on the scene's\n"
+      "                     fastest mode (suggest_dt / 0.9) is refused\n"
+      "  --any-dt           run a refused dt anyway: the checks stop a run that diverges\n"
+      "  --check-interval N the scene's checks (finite state, energy bound) every N steps, and\n"
+      "                     before every output whatever N (default 10)\n"
       "  --integrator I     semi-implicit (symplectic Euler, default), explicit-euler (the\n"
       "                     paper's), verlet (velocity Verlet) or rk4\n"
       "  --collision R      projection (the paper's closest-point rule, default), full (swept\n"
@@ -74,7 +88,18 @@ void usage() {
       "  --fps F            animation frames per simulated second (default 25)\n"
       "  --max-frames N     at most N frames; longer runs get a wider interval (default 300)\n"
       "  --report S         interval of the printed table in seconds (default 0.1)\n"
-      "  --help             this text");
+      "  --help             this text\n"
+      "\n"
+      "Every value written (table, CSV, animation, summary) comes from a state that passed the\n"
+      "scene's checks (finite, energy bound) when it was written.\n"
+      "\n"
+      "Exit status\n"
+      "  0  the run finished; every output was written\n"
+      "  1  bad input: an option, the slices, or a run that cannot be right (a dt above the\n"
+      "     stable step, longer than the duration, or of more steps than can be counted)\n"
+      "  2  unstable: the state diverged (the outputs hold what came before)\n"
+      "  3  an output could not be written (folder, CSV, animation)\n"
+      "  4  an unexpected internal error");
 }
 
 Args parse(int argc, char** argv) {
@@ -135,6 +160,11 @@ Args parse(int argc, char** argv) {
       a.duration = number(positive, "a positive time");
     } else if (k == "--dt") {
       a.dt = number(positive, "a positive time step");
+    } else if (k == "--any-dt") {
+      a.any_dt = true;
+    } else if (k == "--check-interval") {
+      a.check_interval = int(
+          number([](double d) { return d >= 1 && d == std::floor(d) && d <= 1e9; }, "a whole number of at least 1"));
     } else if (k == "--integrator") {
       a.integrator = choice({"semi-implicit", "explicit-euler", "verlet", "rk4"});
     } else if (k == "--collision") {
@@ -169,14 +199,16 @@ sinew::io::SliceStack load_input(const Args& a, std::string& source) {
     source = "leg phantom, written to " + manifest.string();
     return sinew::io::load_slice_stack(manifest);
   }
-  if (std::filesystem::is_directory(manifest)) manifest /= "manifest.txt";
+  std::error_code ec;
+  if (std::filesystem::is_directory(manifest, ec)) manifest /= "manifest.txt";
   const std::string ext = manifest.extension().string();
   if (ext == ".nrrd" || ext == ".nhdr") {
     // a label volume: its labels come from the manifest.txt beside it, which must name it
     const std::filesystem::path volume = manifest;
     manifest = volume.parent_path() / "manifest.txt";
-    if (!std::filesystem::exists(manifest) ||
-        std::filesystem::absolute(sinew::io::read_manifest(manifest).volume) != std::filesystem::absolute(volume))
+    if (!std::filesystem::exists(manifest, ec) ||
+        std::filesystem::absolute(sinew::io::read_manifest(manifest).volume, ec) !=
+            std::filesystem::absolute(volume, ec))
       throw sinew::InvalidInput("knee_flexion: " + volume.string() +
                                 ": a label volume needs a manifest.txt beside it with the line 'volume " +
                                 volume.filename().string() + "' and its labels (docs/slices.md)");
@@ -191,6 +223,7 @@ struct Outcome {
   S peak_force[2] = {0, 0};
   sinew::index worst_inverted = 0, steps = 0;
   S suggested_dt = 0;  ///< sinew::suggest_dt of the scene [s]
+  bool csv_written = false;
   Clock::time_point start{};
   double wall = -1;   ///< [s]; < 0 while running
   double output = 0;  ///< [s] of it spent recording and writing the animation
@@ -205,24 +238,59 @@ struct Animation {
   std::filesystem::path glb;
 };
 
+/// A number as messages show it (%g).
+std::string shown(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", x);
+  return b;
+}
+
+/// The run's step count and report interval for a step of dt, or InvalidInput for a run that
+/// cannot be right: a dt longer than the duration, or more steps than can be counted.
+std::pair<sinew::index, sinew::index> step_counts(const Args& a, S dt) {
+  const double steps = std::round(double(a.duration) / double(dt));
+  if (!(dt <= a.duration) || steps < 1)
+    throw sinew::InvalidInput("knee_flexion: dt " + shown(dt) + " s is longer than the duration " + shown(a.duration) +
+                              " s; give a smaller --dt or a longer --duration");
+  if (!(steps <= 1e15))
+    throw sinew::InvalidInput("knee_flexion: a duration of " + shown(a.duration) + " s at dt " + shown(dt) + " s is " +
+                              shown(steps) + " steps, more than a run counts (1e15); give a larger --dt");
+  const double every = std::clamp(std::round(double(a.report) / double(dt)), 1.0, steps);
+  return {sinew::index(steps), sinew::index(every)};
+}
+
 /// The flexion with integrator I and collision rule Rule; returns the exit code.
 template <class I, class Rule>
-int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
   using Scene = sinew::Scene<I, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
   sinew::SceneOptions<S> options;
-  options.dt = args.dt;
-  options.check_interval = 10;  // energy and NaN checks every 10 steps
+  options.dt = args.dt > 0 ? args.dt : default_dt;
+  options.check_interval = args.check_interval;
   sinew::OpenMP exec;
   exec.threads = args.threads;
   // threads asked for: every pass in parallel (by its own estimate the knee is small enough to run on one thread;
   // docs/benchmarks.md, "Scaling")
   if (args.threads > 1) exec.scene_serial_below_ns = 0;
-  Scene scene(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
-
-  out.suggested_dt = sinew::suggest_dt(scene);
+  std::optional<Scene> built;
+  built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
+  out.suggested_dt = sinew::suggest_dt(*built);
+  const S stable = out.suggested_dt / S(0.9);  // the integrator's stable step on the fastest mode
+  if (args.dt <= 0 && out.suggested_dt < default_dt) {
+    // no --dt: the default step where it is stable, else suggest_dt's
+    options.dt = out.suggested_dt;
+    built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
+  }
+  args.dt = options.dt;
+  const auto [steps, every] = step_counts(args, args.dt);
+  if (args.dt > stable && !args.any_dt)
+    throw sinew::InvalidInput("knee_flexion: dt " + shown(args.dt) + " s is above the stable step " + shown(stable) +
+                              " s of " + args.integrator +
+                              " on the scene's fastest mode (docs/model.md, \"A stable step\"); give --dt " +
+                              shown(out.suggested_dt) + " (suggest_dt), or --any-dt to run it anyway");
   if (args.dt > out.suggested_dt)
     std::fprintf(stderr, "knee_flexion: dt %.3g s is above suggest_dt's %.3g s (docs/model.md, \"A stable step\")\n",
                  args.dt, out.suggested_dt);
+  Scene& scene = *built;
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
   auto& m = scene.template tissue<0>();
@@ -230,15 +298,23 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
 
   const std::string csv_path = args.out + "/knee_flexion.csv";
   std::ofstream csv(csv_path);
+  if (!csv) throw sinew::OutputError(csv_path + ": cannot open for writing (" + std::strerror(errno) + ")");
   csv << "time_s,knee_angle_deg,knee_velocity_deg_s,knee_muscle_torque_Nm";
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_N";
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_length_m";
   csv << ",activation,worst_volume_ratio,mean_volume_ratio,inverted,max_penetration_m,muscle_volume_min,"
          "muscle_volume_max\n";
 
+  // the peak flexion of the steps since the last check, kept once a check has passed
+  S pending_angle = 0;
+  auto verified = [&]() {
+    scene.verify();
+    out.max_angle = std::max(out.max_angle, pending_angle);
+  };
   std::printf("%7s %9s %9s %8s %8s %8s %8s %8s %5s %9s %8s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]",
               "RF[N]", "VL[N]", "worstV", "inv", "pen[mm]", "musV");
   auto report = [&]() {
+    verified();
     const auto x = scene.template positions<0>();
     const auto v = scene.template velocities<0>();
     const S angle = scene.joint_angle(knee) * 180 / M_PI;
@@ -250,6 +326,7 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
     const auto [vmin, vmax] = std::minmax_element(d.muscle_volume_ratio.begin(), d.muscle_volume_ratio.end());
     csv << ',' << m.activation(flexors[0]) << ',' << d.worst_volume_ratio << ',' << d.mean_volume_ratio << ','
         << d.inverted << ',' << d.max_penetration << ',' << *vmin << ',' << *vmax << '\n';
+    if (!csv) throw sinew::OutputError(csv_path + ": write error (" + std::strerror(errno) + ")");
     std::printf("%7.3f %9.2f %9.3f %8.1f %8.1f %8.1f %8.1f %8.3f %5ld %9.3f %8.4f\n", scene.time(), angle, tau,
                 m.tension(x, v, 0), m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3), d.worst_volume_ratio,
                 long(d.inverted), d.max_penetration * 1e3, std::abs(*vmin - 1) > std::abs(*vmax - 1) ? *vmin : *vmax);
@@ -262,14 +339,13 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
 
   // step, setting the activation before each step; report at fixed intervals; show progress on
   // stderr about once a second (in place on a terminal, a line each on a pipe)
-  const auto steps = static_cast<sinew::index>(std::llround(args.duration / args.dt));
-  const auto every = std::max<sinew::index>(1, static_cast<sinew::index>(std::llround(args.report / args.dt)));
   const bool tty = isatty(STDERR_FILENO) != 0;
   report();
   double next_frame = 0;
   auto frame = [&]() {
     if (double(scene.time()) < next_frame - 0.5 * double(args.dt)) return;
     const Clock::time_point t0 = Clock::now();
+    verified();
     anim.recorder.capture(scene);
     anim.series.write(anim.recorder.recording());
     next_frame += anim.interval;
@@ -282,7 +358,7 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
     for (sinew::index f : flexors) m.set_activation(f, sinew::model::flexor_activation(scene.time(), args.activation));
     scene.step();
     out.steps = s;
-    out.max_angle = std::max(out.max_angle, scene.joint_angle(knee));
+    pending_angle = std::max(pending_angle, scene.joint_angle(knee));
     if (s % every == 0) report();
     frame();
     const Clock::time_point now = Clock::now();
@@ -295,17 +371,21 @@ int run(const Args& args, const sinew::model::KneeModel<S>& model, Outcome& out,
   }
   if (tty) std::fputc('\n', stderr);
   out.wall = std::chrono::duration<double>(Clock::now() - start).count();
+  verified();  // the last state, whatever the intervals
+  csv.close();
+  if (!csv) throw sinew::OutputError(csv_path + ": write error (" + std::strerror(errno) + ")");
+  out.csv_written = true;
   return 0;
 }
 
 template <class I>
-int with_rule(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+int with_rule(Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
   if (a.collision == "full") return run<I, sinew::FullCollision>(a, model, out, anim);
   if (a.collision == "none") return run<I, sinew::NoCollision>(a, model, out, anim);
   return run<I, sinew::ClosestPointProjection>(a, model, out, anim);
 }
 
-int dispatch(const Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+int dispatch(Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
   if (a.integrator == "explicit-euler") return with_rule<sinew::ExplicitEuler>(a, model, out, anim);
   if (a.integrator == "verlet") return with_rule<sinew::VelocityVerlet>(a, model, out, anim);
   if (a.integrator == "rk4") return with_rule<sinew::RK4>(a, model, out, anim);
@@ -370,7 +450,8 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
               100 * o.worst_muscle, o.worst_ratio);
   std::printf("skin       most inverted fat elements at a report %ld; deepest fat point in a muscle %.3f mm\n",
               long(o.worst_inverted), 1e3 * o.max_penetration);
-  std::printf("table      %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
+  if (o.csv_written || !complete)
+    std::printf("table      %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
 }
 
 }  // namespace
@@ -384,7 +465,9 @@ int main(int argc, char** argv) {
   std::optional<Animation> anim;
   try {
     args = parse(argc, argv);
-    std::filesystem::create_directories(args.out);
+    std::error_code ec;
+    std::filesystem::create_directories(args.out, ec);
+    if (ec) throw sinew::OutputError(args.out + ": cannot create the output folder (" + ec.message() + ")");
     stack = load_input(args, source);
     model.emplace(sinew::model::knee_model_from_slices<S>(stack, {}, args.model));
     std::printf("model from %s: fat lattice %ld points, %ld elements; %s, %s rule\n", source.c_str(),
@@ -403,11 +486,21 @@ int main(int argc, char** argv) {
                  "\n%s\nStopped at step %ld (t = %.4f s); the table and the animation hold what came before the "
                  "failure.\n",
                  e.what(), long(out.steps), double(out.steps) * args.dt);
-    if (model) summary(args, source, stack, *model, out, false);
-    if (anim) finish_animation(*anim);
+    try {
+      if (model) summary(args, source, stack, *model, out, false);
+      if (anim) finish_animation(*anim);
+    } catch (const sinew::OutputError& w) {
+      std::fprintf(stderr, "%s\n", w.what());
+    }
     return 2;
-  } catch (const std::exception& e) {
+  } catch (const sinew::OutputError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 3;
+  } catch (const sinew::InvalidInput& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "knee_flexion: internal error: %s\n", e.what());
+    return 4;
   }
 }

@@ -1,8 +1,8 @@
-# Runs the knee with explicit Euler at 5 times its stable step: the run must stop with exit code
-# 2, name the step where it stopped, and leave a whole .glb and .pvd of the frames before it
+# Runs the knee with explicit Euler at 5 times its stable step (--any-dt: refused without it): the
+# run must stop with exit code 2, name the step where it stopped, and leave a whole .glb and .pvd of the frames before it
 # (the .glb validated where Node.js is found), and no partial file.
 file(REMOVE_RECURSE ${OUT})
-execute_process(COMMAND ${KNEE} --integrator explicit-euler --dt 2e-3 --duration 1 --out ${OUT}
+execute_process(COMMAND ${KNEE} --integrator explicit-euler --dt 2e-3 --any-dt --duration 1 --out ${OUT}
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 2)
   message(FATAL_ERROR "expected exit code 2 (unstable), got ${rc}\n${out}\n${err}")

@@ -214,6 +214,44 @@ TEST_CASE("Scene: bad options are rejected with a message that names them", "[sc
   CHECK_THROWS_WITH(knee_scene<sinew::RK4>(std::nan("")), Catch::Contains("dt must be > 0"));
 }
 
+TEST_CASE("Scene: checks cannot be turned off, and advance takes only a finite duration >= 0", "[scene][input]") {
+  auto leg = sinew::model::leg_skeleton<S>();
+  sinew::SceneOptions<S> o;
+  o.check_interval = 0;
+  CHECK_THROWS_WITH(KneeScene<sinew::RK4>(leg, o, sinew::SpringMuscle<S>(sinew::model::knee_muscles<S>(leg))),
+                    Catch::Contains("check_interval must be >= 1, got 0"));
+  auto scene = knee_scene<sinew::SemiImplicitEuler>();
+  CHECK_THROWS_WITH(scene.advance(std::nan("")), Catch::Contains("advance: the duration must be finite and >= 0"));
+  CHECK_THROWS_WITH(scene.advance(-1), Catch::Contains("got -1.0"));
+  CHECK_THROWS_WITH(scene.advance(INFINITY), Catch::Contains("must be finite"));
+  CHECK_THROWS_WITH(scene.advance(1e300), Catch::Contains("more steps of dt"));
+  CHECK(scene.step_count() == 0);
+  scene.advance(0);
+  CHECK(scene.step_count() == 0);
+  scene.advance(1e-3);  // 10 steps of 1e-4
+  CHECK(scene.step_count() == 10);
+}
+
+TEST_CASE("Scene: verify() catches a state that diverged between the checked steps", "[scene][stability]") {
+  // the stiff chain at 50 times its stable step, checked only every 1000 steps: after a few steps
+  // its energy is far beyond the bound, which verify() finds before the interval's check would
+  auto spec = sinew::test::hanging_chain<S>(4, 1e4, 0.01, 0.01, 0.4, 0.38, 0.0);
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-2;
+  o.check_interval = 1000;
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>({spec}));
+  CHECK_NOTHROW(scene.verify());  // the start is within its own bound
+  for (int i = 0; i < 30; ++i) scene.step();
+  CHECK_THROWS_AS(scene.verify(), sinew::Unstable);
+  // a stable scene passes verify() at any step, and its regular checks are unchanged by it
+  auto calm = knee_scene<sinew::SemiImplicitEuler>();
+  for (int i = 0; i < 25; ++i) {
+    calm.step();
+    CHECK_NOTHROW(calm.verify());
+  }
+}
+
 namespace {
 
 /// The simplest user policy: explicit Euler written outside the library.

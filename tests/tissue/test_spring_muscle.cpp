@@ -116,6 +116,21 @@ TEST_CASE("SpringMuscle: bad input is rejected with a message that names it", "[
     CHECK_THROWS_WITH((ChainScene<S>(sinew::Skeleton<S>{}, {}, sinew::SpringMuscle<S>({s2}))),
                       Catch::Contains("'flat'") && Catch::Contains("rest length must be > 0"));
   }
+  SECTION("a non-finite attachment point names itself, not the rest length") {
+    sinew::MuscleSpec<S> s2;
+    s2.name = "nan";
+    s2.origin = {0, {0, 0, 0}};
+    s2.insertion = {0, {std::nan(""), 0, 0}};
+    s2.mass = 0.1;
+    s2.stiffness = 10;
+    CHECK_THROWS_WITH(sinew::SpringMuscle<S>({s2}),
+                      Catch::Contains("'nan'") && Catch::Contains("insertion's attachment point is not finite"));
+    s2.insertion = {0, {0, 0, 0.1}};
+    s2.origin.local.y() = INFINITY;
+    CHECK_THROWS_WITH(sinew::SpringMuscle<S>({s2}), Catch::Contains("origin's attachment point is not finite"));
+    spec.path[2].z() = std::nan("");
+    CHECK_THROWS_WITH(sinew::SpringMuscle<S>({spec}), Catch::Contains("path point 2 is not finite"));
+  }
   SECTION("activation outside [0, 1]") {
     sinew::SpringMuscle<S> muscle({spec});
     CHECK_THROWS_WITH(muscle.set_activation(0, 1.5), Catch::Contains("activation must be in [0, 1]"));

@@ -32,7 +32,8 @@ template <class S>
 struct SceneOptions {
   S dt = S(1e-4);                                     ///< time step [s], > 0
   Eigen::Matrix<S, 3, 1> gravity = {0, 0, S(-9.81)};  ///< [m/s^2]
-  /// Check for NaN/Inf and energy blow-up every this many steps; 0 turns checks off.
+  /// Check for NaN/Inf and energy blow-up every this many steps, >= 1 (checks cannot be turned
+  /// off: a large interval makes them rare; BasicScene::verify() checks between them).
   index check_interval = 1;
   /// Allowed rise of energy beyond the active work, as a fraction of the energy scale
   /// (docs/model.md, "Instability").
@@ -188,7 +189,9 @@ class BasicScene {
     detail::require(std::isfinite(double(options_.dt)) && options_.dt > 0,
                     "SceneOptions: dt must be > 0, got " + std::to_string(options_.dt));
     detail::require(options_.gravity.allFinite(), "SceneOptions: gravity must be finite");
-    detail::require(options_.check_interval >= 0, "SceneOptions: check_interval must be >= 0");
+    detail::require(options_.check_interval >= 1,
+                    "SceneOptions: check_interval must be >= 1, got " + std::to_string(options_.check_interval) +
+                        " (checks cannot be turned off; a large interval makes them rare)");
     detail::require(options_.energy_tolerance > 0, "SceneOptions: energy_tolerance must be > 0");
     // lay out the flat state
     index off = 0;
@@ -270,7 +273,7 @@ class BasicScene {
                      Workspace<S>{scratch_ptr_.data(), Integrator::scratch_arrays, n_});
     // the bone poses and derived geometry (muscle surfaces) follow the new state, then the collision rule
     follow_state();
-    const bool checked = options_.check_interval > 0 && (steps_ + 1) % options_.check_interval == 0;
+    const bool checked = (steps_ + 1) % options_.check_interval == 0;
     std::optional<SceneEnergy<S>> after;  // the energy after the rule, where the step is checked
     if constexpr (Collision::active)
       after = detail::resolve_measured(
@@ -289,17 +292,34 @@ class BasicScene {
     std::copy(v, v + n_, v_.begin());
     time_ = time;
     steps_ = steps;
+    checked_at_ = steps - steps % options_.check_interval;  // as if the regular checks had run
     if (geometry_given)
       skeleton_.forward(joints_q(), joints_v(), current_poses_.data());
     else
       follow_state();
   }
 
-  /// Steps until `duration` more seconds have passed (rounded to whole steps).
+  /// Steps until `duration` more seconds have passed (rounded to whole steps). Throws
+  /// InvalidInput for a duration that is negative or not finite, or that is more steps than an
+  /// index holds.
   void advance(S duration) {
-    const auto n = static_cast<index>(std::llround(double(duration) / double(options_.dt)));
+    detail::require_lazy(std::isfinite(double(duration)) && duration >= 0, [&] {
+      return "advance: the duration must be finite and >= 0, got " + std::to_string(double(duration)) + " s";
+    });
+    const double steps = std::round(double(duration) / double(options_.dt));
+    detail::require_lazy(steps < 9.0e18, [&] {
+      return "advance: " + std::to_string(double(duration)) + " s is more steps of dt " +
+             std::to_string(double(options_.dt)) + " s than can be counted";
+    });
+    const auto n = static_cast<index>(steps);
     for (index i = 0; i < n; ++i) step();
   }
+
+  /// Runs the step's checks on the state now, whatever the interval: throws Unstable if the state
+  /// is not finite or its energy rose beyond the bound (docs/model.md, "Instability"). A caller
+  /// that writes the state between the checked steps (a table, an animation frame) calls it first,
+  /// so that nothing from a diverged state is written. Allocates nothing.
+  void verify() { check(energy_at(current_poses_.data())); }
 
   S time() const { return time_; }
   index step_count() const { return steps_; }
@@ -386,6 +406,7 @@ class BasicScene {
   void reset_energy_reference() {
     const SceneEnergy<S> e0 = energy();
     bound_.reset(e0, compute_energy_scale(e0));
+    checked_at_ = steps_;
   }
   /// Energy the collision rule has added since the start (positive when it stretched tissue) [J].
   S constraint_work() const { return bound_.constraint_work; }
@@ -516,7 +537,9 @@ class BasicScene {
   /// "Instability").
   void check(const SceneEnergy<S>& e) {
     if (!detail::is_finite_hd(e.total())) throw_nonfinite();
-    const auto [excess, bound] = bound_.check(e, options_.dt, S(options_.check_interval), options_.energy_tolerance);
+    // the active work since the last check: check_interval steps, or fewer after a verify()
+    const auto [excess, bound] = bound_.check(e, options_.dt, S(steps_ - checked_at_), options_.energy_tolerance);
+    checked_at_ = steps_;
     if (!detail::is_finite_hd(bound_.active_work)) throw_nonfinite();
     if (excess > bound) throw_energy_rise(excess, bound);
   }
@@ -563,6 +586,7 @@ class BasicScene {
   std::vector<S> tau_;
   S time_ = 0;
   index steps_ = 0;
+  index checked_at_ = 0;  ///< the step of the last check (or of the energy reference)
   detail::EnergyBound<S> bound_;
 };
 

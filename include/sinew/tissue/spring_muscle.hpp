@@ -80,6 +80,11 @@ class SpringMuscle {
       }
       detail::require(m.path.empty() || static_cast<index>(m.path.size()) == m.segments + 1,
                       who + "path needs segments + 1 points");
+      detail::require(m.origin.local.allFinite(), who + "the origin's attachment point is not finite");
+      detail::require(m.insertion.local.allFinite(), who + "the insertion's attachment point is not finite");
+      for (std::size_t i = 0; i < m.path.size(); ++i)
+        detail::require_lazy(m.path[i].allFinite(),
+                             [&] { return who + "path point " + std::to_string(i) + " is not finite"; });
     }
     // lay the chains out one after another
     index p = 0;

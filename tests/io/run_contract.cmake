@@ -1,0 +1,49 @@
+# The knee example's run contract (knee_flexion --help, "Exit status"): a run that cannot be right
+# never exits 0. Each refused run prints one error line on stderr and exits with its code: 1 bad
+# input, 3 an output that cannot be written; a run that cannot write its table does not name it as
+# written.
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+
+function(expect code pattern)
+  execute_process(COMMAND ${KNEE} --out ${OUT}/run ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL code)
+    message(FATAL_ERROR "knee_flexion ${ARGN}: expected exit code ${code}, got ${rc}\n${out}\n${err}")
+  endif()
+  string(STRIP "${err}" line)
+  if(NOT line MATCHES "${pattern}" OR line MATCHES "\n")
+    message(FATAL_ERROR "knee_flexion ${ARGN}: expected one error line matching '${pattern}', got:\n${err}")
+  endif()
+  if(out MATCHES "\ntable  ")
+    message(FATAL_ERROR "knee_flexion ${ARGN}: the summary names a table that was not written:\n${out}")
+  endif()
+  message(STATUS "knee_flexion ${ARGN}: exit ${rc}, '${line}'")
+endfunction()
+
+# dt: above the stable step, longer than the run, more steps than can be counted
+expect(1 "dt 1 s is above the stable step [0-9.e-]+ s of semi-implicit" --dt 1 --duration 3)
+expect(1 "dt 0.002 s is above the stable step .*--any-dt" --integrator explicit-euler --dt 2e-3)
+expect(1 "dt 4 s is longer than the duration 3 s" --dt 4 --duration 3)
+expect(1 "3e\\+300 steps, more than a run counts" --dt 1e-300)
+# the duration: negative, not finite
+expect(1 "--duration needs a positive time, not '-1'" --duration -1)
+expect(1 "--duration needs a positive time, not 'nan'" --duration nan)
+expect(1 "--duration needs a positive time, not 'inf'" --duration inf)
+# input that is not a manifest: a folder without one, a device
+expect(1 "manifest.txt: cannot open for reading" --input ${OUT})
+expect(1 "/dev/zero: is not a regular file" --input /dev/zero)
+# outputs that cannot be written: a folder where the table goes, an output folder under a file
+file(MAKE_DIRECTORY ${OUT}/run/knee_flexion.csv)
+expect(3 "knee_flexion.csv: cannot open for writing" --duration 0.05)
+file(REMOVE_RECURSE ${OUT}/run)
+file(WRITE ${OUT}/run "a file, not a folder")
+expect(3 "cannot create the output folder" --duration 0.05)
+file(REMOVE ${OUT}/run)
+
+# --help documents the codes
+execute_process(COMMAND ${KNEE} --help RESULT_VARIABLE rc OUTPUT_VARIABLE help)
+foreach(line "0  the run finished" "1  bad input" "2  unstable" "3  an output could not be written")
+  if(NOT help MATCHES "${line}")
+    message(FATAL_ERROR "--help does not say '${line}':\n${help}")
+  endif()
+endforeach()
