@@ -4,6 +4,9 @@ Where a binary ran the STREAM-like triad (BM_StreamTriad), a column "of triad" g
 kernel's GBps as a fraction of the triad on the same thread count (the last argument of a
 benchmark with two or more, else 1 thread).
 
+A fuzz summary (docs/data/fuzz.json, from tests/fuzz/long_run.sh) prints as a table of its
+harnesses: executions, rate, coverage and findings.
+
 Usage: benchmarks/tables.py docs/data/bench_spring.json [...]
 """
 import json
@@ -17,10 +20,24 @@ COUNTERS = ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel")
 SECONDS_AS_NS = ("ns_per_node",)
 
 
+def fuzz_table(path, data):
+    ctx = data["context"]
+    print(f"\n`{path}` ({ctx['num_cpus']} CPUs, {ctx['cpu']}, {ctx['date']}, commit {ctx['commit']}, "
+          f"{ctx['compiler']} -fsanitize={ctx['sanitizers']})\n")
+    print("| harness | executions | exec/s | seconds | edges covered | corpus | peak RSS [MB] | findings |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for r in data["harnesses"]:
+        print(f"| {r['harness']} | {r['executions']:,} | {r['exec_per_s']:,} | {r['seconds']} | {r['edges_covered']} | "
+              f"{r['corpus_units']} | {r['peak_rss_mb']} | {r['findings']} |")
+
+
 def main(paths):
     for path in paths:
         with open(path) as f:
             data = json.load(f)
+        if "harnesses" in data:
+            fuzz_table(path, data)
+            continue
         ctx = data["context"]
         print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, {ctx.get('date')})\n")
         rows = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Quick start's two commands:
 #   scripts/dev.sh knee   set up, build, run the knee flexion (writes out/knee/)
-#   scripts/dev.sh test   set up, build, run every test, then again under ASan and UBSan
+#   scripts/dev.sh test   set up, build, run every test, then again under ASan and UBSan; with
+#                         Clang, the fuzz harnesses 30 s each
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc 2>/dev/null || echo 2)
@@ -38,6 +39,15 @@ case "${1:-}" in
     cmake --build build-asan -j "$jobs"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       ctest --test-dir build-asan -j "$jobs" --output-on-failure -E "compile-fail|format|clang"
+    if command -v clang++ >/dev/null 2>&1; then
+      # the loaders' libFuzzer harnesses under ASan and UBSan, 30 s each (docs/reliability.md)
+      cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_FUZZ=ON \
+        -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
+      cmake --build build-fuzz -j "$jobs"
+      ctest --test-dir build-fuzz -j "$jobs" --output-on-failure
+    else
+      echo "dev.sh: clang++ not found: the fuzz runs are left out"
+    fi
     ;;
   *)
     echo "usage: scripts/dev.sh knee [knee_flexion options] | scripts/dev.sh test" >&2

@@ -4,8 +4,9 @@
 # Works as root, or as a normal user through sudo; running it twice installs nothing twice.
 #   scripts/setup.sh          what the knee example and its viewer need
 #   scripts/setup.sh --test   and what the tests and scripts/figures.sh need: clang-format,
-#                             clang and libomp-dev (the Clang compile test), python3-meshio,
-#                             python3-matplotlib, chromium
+#                             clang and libomp-dev (the Clang compile test, ThreadSanitizer with
+#                             Archer), libclang-rt-dev (libFuzzer and the sanitizers' runtimes),
+#                             python3-meshio, python3-matplotlib, chromium
 #   scripts/setup.sh --bench  and what benchmarks/ needs beyond the build: libbullet-dev (the
 #                             peer in bench_bullet), valgrind (callgrind_precision.sh),
 #                             python3-matplotlib and python3-meshio (the plots)
@@ -15,7 +16,7 @@ pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev libpng-dev
 test=0
 if [ "${1:-}" = "--test" ]; then
   test=1
-  pkgs+=(clang-format clang libomp-dev python3-meshio python3-matplotlib chromium)
+  pkgs+=(clang-format clang libomp-dev libclang-rt-dev python3-meshio python3-matplotlib chromium)
 elif [ "${1:-}" = "--bench" ]; then
   pkgs+=(libbullet-dev valgrind python3-matplotlib python3-meshio)
 fi

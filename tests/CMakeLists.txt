@@ -28,6 +28,9 @@ foreach(src IN LISTS SINEW_TEST_SOURCES)
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
 
+# the loaders' fuzz harnesses over their seed corpora (libFuzzer runs: SINEW_FUZZ, a build of its own)
+add_subdirectory(fuzz)
+
 # tests/cuda's checks on host memory, wherever the tests run (test_cuda below runs them on a GPU)
 add_library(sinew_knee_state OBJECT cuda/knee_state.cpp)
 target_link_libraries(sinew_knee_state PRIVATE sinew::sinew sinew_warnings Catch2::Catch2)
