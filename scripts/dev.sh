@@ -2,7 +2,7 @@
 # The Quick start's two commands:
 #   scripts/dev.sh knee   set up, build, run the knee flexion (writes out/knee/)
 #   scripts/dev.sh test   set up, build, run every test, then again under ASan and UBSan; with
-#                         Clang, the fuzz harnesses 30 s each
+#                         Clang, the fuzz harnesses 30 s each and the OpenMP tests under TSan
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc 2>/dev/null || echo 2)
@@ -45,8 +45,18 @@ case "${1:-}" in
         -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
       cmake --build build-fuzz -j "$jobs"
       ctest --test-dir build-fuzz -j "$jobs" --output-on-failure
+      # the OpenMP tests under ThreadSanitizer, with LLVM's libomp and its Archer tool, which gives
+      # TSan OpenMP's synchronisation
+      omp_tests=(test_exec test_scene test_allocation test_shape_matching test_knee)
+      cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_BUILD_TESTS=ON \
+        -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
+        -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=thread"
+      cmake --build build-tsan -j "$jobs" --target "${omp_tests[@]}"
+      archer="$(dirname "$(readlink -f "$(command -v clang++)")")/../lib/libarcher.so"
+      OMP_TOOL_LIBRARIES="$archer" TSAN_OPTIONS="ignore_noninstrumented_modules=1 halt_on_error=1" \
+        ctest --test-dir build-tsan -j "$jobs" --output-on-failure -R "^($(IFS='|'; echo "${omp_tests[*]}")): "
     else
-      echo "dev.sh: clang++ not found: the fuzz runs are left out"
+      echo "dev.sh: clang++ not found: the fuzz and ThreadSanitizer runs are left out"
     fi
     ;;
   *)
