@@ -47,7 +47,7 @@ case "${1:-}" in
       ctest --test-dir build-fuzz -j "$jobs" --output-on-failure
       # the OpenMP tests under ThreadSanitizer, with LLVM's libomp and its Archer tool, which gives
       # TSan OpenMP's synchronisation
-      omp_tests=(test_exec test_scene test_allocation test_shape_matching test_knee)
+      omp_tests=(test_exec test_scene test_allocation test_shape_matching_skin test_knee)
       cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_BUILD_TESTS=ON \
         -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
         -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=thread"

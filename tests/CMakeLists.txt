@@ -7,11 +7,14 @@ set(SINEW_TEST_SOURCES
   exec/test_exec.cpp
   kernels/test_spring.cpp
   kernels/test_polar.cpp
+  kernels/test_update.cpp
+  kernels/test_shape_matching.cpp
+  kernels/test_surface.cpp
   integrate/test_integrators.cpp
   skeleton/test_skeleton.cpp
   tissue/test_spring_muscle.cpp
   tissue/test_muscle_surface.cpp
-  tissue/test_shape_matching.cpp
+  tissue/test_shape_matching_skin.cpp
   collide/test_collision.cpp
   io/test_io.cpp
   io/test_animation.cpp

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <sinew/exec/cuda.hpp>
+#include <sinew/kernels/grid_shape_matching.hpp>
 #include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
 #include <sinew/kernels/update.hpp>

@@ -28,6 +28,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../../tests/support/oscillator.hpp"
+
 #include "../support.hpp"
 
 namespace {
@@ -283,7 +285,7 @@ void add_integrator(const char* iname) {
     for (const S zeta : {0.0, 0.1}) {
       const std::string p = zeta == 0 ? "spring" : "damped_spring";
       configs().push_back({p + "/" + iname + "/dt:" + std::to_string(dt), p, iname, dt, T, [=] {
-                             sinew::Oscillator<S> osc(w, zeta, 1, 0);
+                             sinew::test::Oscillator<S> osc(w, zeta, 1, 0);
                              return Errors{integrate<I>(osc, T, dt), 0, 0};
                            }});
     }

@@ -20,6 +20,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../../tests/support/oscillator.hpp"
+
 #include "../support.hpp"
 
 namespace {
@@ -39,7 +41,7 @@ using sinew::bench::Scratch;
 /// 1 and the energy grows geometrically, so the verdict flips sharply at the limit.
 template <class I>
 bool bounded(S omega, S zeta, S dt, int steps) {
-  sinew::Oscillator<S> osc(omega, zeta, 1.0, 0.0);
+  sinew::test::Oscillator<S> osc(omega, zeta, 1.0, 0.0);
   Scratch<I> ws;
   S first = 0, last = 0;
   for (int n = 0; n < steps; ++n) {
@@ -90,7 +92,7 @@ void springs() {
       "\nExplicit Euler, undamped spring (omega = 100 rad/s): energy growth per step, measured over "
       "10^5 steps, against (omega dt)^2\n\n| omega dt | measured | (omega dt)^2 |\n|---:|---:|---:|\n");
   for (const S h : {1e-1, 1e-2, 1e-3, 1e-4}) {
-    sinew::Oscillator<S> osc(100, 0, 1, 0);
+    sinew::test::Oscillator<S> osc(100, 0, 1, 0);
     Scratch<sinew::ExplicitEuler> ws;
     const S dt = h / 100, e0 = osc.energy();
     const int n = 100000;

@@ -3,6 +3,7 @@
 // mark for it: alone it cannot prove that the kernel's stores leave its loads alone, and it ran
 // the fit unvectorised, 8x slower (docs/architecture.md, "Vectorization").
 #include <sinew/exec/serial.hpp>
+#include <sinew/kernels/grid_shape_matching.hpp>
 #include <sinew/kernels/shape_matching.hpp>
 
 void fit(const sinew::kernels::GridFitArgs<float>& args, sinew::index n) {

@@ -12,10 +12,10 @@
 #include <sinew/exec/serial.hpp>
 #include <sinew/integrate/concept.hpp>
 #include <sinew/integrate/explicit_euler.hpp>
-#include <sinew/integrate/problems.hpp>
 #include <sinew/integrate/rk4.hpp>
 #include <sinew/integrate/semi_implicit_euler.hpp>
 #include <sinew/integrate/velocity_verlet.hpp>
+#include <sinew/kernels/grid_shape_matching.hpp>
 #include <sinew/kernels/polar.hpp>
 #include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>

@@ -13,6 +13,7 @@
 #include <sinew/exec/concept.hpp>
 #include <sinew/exec/openmp.hpp>
 #include <sinew/exec/serial.hpp>
+#include <sinew/kernels/grid_shape_matching.hpp>
 #include <sinew/kernels/shape_matching.hpp>
 #include <sinew/kernels/spring.hpp>
 #include <sinew/tissue/attachments.hpp>

@@ -6,13 +6,15 @@
 #include <catch2/catch.hpp>
 #include <sinew/sinew.hpp>
 
+#include "../support/oscillator.hpp"
+
 namespace {
 
 /// Integrates the oscillator to time T in N steps and returns max(|q - q*|, |v - v*|).
 template <class I>
 double final_error(double zeta, int N) {
   const double T = 2.0;
-  sinew::Oscillator<double> osc(1.0, zeta, 1.0, 0.0);
+  sinew::test::Oscillator<double> osc(1.0, zeta, 1.0, 0.0);
   std::vector<double> scratch(static_cast<std::size_t>(I::scratch_arrays) + 1);
   std::vector<double*> ptr;
   for (auto& s : scratch) ptr.push_back(&s);
@@ -61,7 +63,7 @@ TEMPLATE_TEST_CASE("integrator: observed order on the undamped and the damped os
 TEST_CASE("ExplicitEuler: energy of the undamped spring grows every step", "[integrate]") {
   // E_{n+1} = (1 + h^2 w^2) E_n exactly for q' = q + h v, v' = v - h w^2 q
   const double w = 1.0, h = 0.01;
-  sinew::Oscillator<double> osc(w, 0.0, 1.0, 0.0);
+  sinew::test::Oscillator<double> osc(w, 0.0, 1.0, 0.0);
   Workspace1<sinew::ExplicitEuler> ws;
   double e = osc.energy();
   const double e0 = e;
@@ -80,7 +82,7 @@ TEST_CASE("SemiImplicitEuler: energy of the undamped spring stays within the der
   // w |q||v| <= E, (1 - hw/2) E <= E~ <= (1 + hw/2) E, so over any number of steps
   // E_n / E_0 lies in [(1 - hw/2)/(1 + hw/2), (1 + hw/2)/(1 - hw/2)].
   const double w = 3.0, h = 0.05, c = h * w / 2;
-  sinew::Oscillator<double> osc(w, 0.0, 1.0, 0.0);
+  sinew::test::Oscillator<double> osc(w, 0.0, 1.0, 0.0);
   Workspace1<sinew::SemiImplicitEuler> ws;
   const double e0 = osc.energy();
   double lo = 1, hi = 1;

@@ -17,6 +17,7 @@
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"
 #include "sinew/geometry/closest.hpp"
+#include "sinew/kernels/grid_shape_matching.hpp"
 #include "sinew/kernels/shape_matching.hpp"
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/attachments.hpp"

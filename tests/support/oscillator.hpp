@@ -1,14 +1,14 @@
-// Reference problems with closed-form solutions, for checking an integrator's order and energy
-// behaviour: the undamped and the damped harmonic oscillator.
+// A test problem with a closed-form solution, for checking an integrator's order and energy
+// behaviour (the tests and the benchmarks): the undamped and the damped harmonic oscillator.
 #pragma once
 
 #include <cmath>
 #include <vector>
 
-#include "sinew/core/error.hpp"
-#include "sinew/integrate/concept.hpp"
+#include <sinew/core/error.hpp>
+#include <sinew/integrate/concept.hpp>
 
-namespace sinew {
+namespace sinew::test {
 
 /// n identical oscillators \f$ \ddot q = -\omega_0^2 q - 2\zeta\omega_0 \dot q \f$, a System in
 /// the sense of the Integrator concept. Underdamped (\f$ 0 \le \zeta < 1 \f$), so that
@@ -28,9 +28,9 @@ class Oscillator {
         v0_(v0),
         q_(static_cast<std::size_t>(n), q0),
         v_(static_cast<std::size_t>(n), v0) {
-    detail::require(omega0 > 0, "Oscillator: omega0 must be > 0");
-    detail::require(zeta >= 0 && zeta < 1, "Oscillator: zeta must be in [0, 1)");
-    detail::require(n > 0, "Oscillator: n must be > 0");
+    sinew::detail::require(omega0 > 0, "Oscillator: omega0 must be > 0");
+    sinew::detail::require(zeta >= 0 && zeta < 1, "Oscillator: zeta must be in [0, 1)");
+    sinew::detail::require(n > 0, "Oscillator: n must be > 0");
   }
 
   StateView<S> state() { return {q_.data(), v_.data(), static_cast<index>(q_.size())}; }
@@ -64,4 +64,4 @@ class Oscillator {
   std::vector<S> q_, v_;
 };
 
-}  // namespace sinew
+}  // namespace sinew::test
