@@ -106,7 +106,7 @@ void BM_KneeFlexion(benchmark::State& state) {
   sinew::OpenMP exec;
   exec.threads = int(state.range(0));
   // two threads: every pass in parallel (the scene's own decision would run the knee on one)
-  if (state.range(0) > 1) exec.scene_serial_below_ns = 0;
+  if (state.range(0) > 1) exec.scene_serial_below_points = 0;
   for (auto _ : state) {
     state.PauseTiming();
     sinew::SceneOptions<S> o;

@@ -136,7 +136,7 @@ BENCHMARK_TEMPLATE(BM_SinewSkin, float, false)->Arg(10)->Arg(20)->Arg(30)->Unit(
 BENCHMARK_TEMPLATE(BM_SinewSkin, double, false)->Arg(10)->Arg(20)->Arg(30)->Unit(benchmark::kMicrosecond);
 
 /// The same scene (float, grid kernels) under the OpenMP policy on state.range(1) threads, with
-/// the scene's own choice of which passes run in parallel (OpenMP::scene_serial_below_ns; the
+/// the scene's own choice of which passes run in parallel (OpenMP::scene_serial_below_points; the
 /// counter "parallel" is 1 where it ran them on more than one thread). Bullet's soft body has no
 /// threaded solver: this is what sinew gives on both of this machine's cores, not a like-for-like
 /// ratio.

@@ -39,10 +39,9 @@ void BM_MuscleScene(benchmark::State& state) {
   sinew::bench::per_element(state, double(scene.tissue<0>().point_count()));
 }
 
-/// What step_openmp reports of its scene: points, estimated work per force evaluation [ns], and
-/// whether its passes ran on more than one thread.
+/// What step_openmp reports of its scene: points, and whether its passes ran on more than one thread.
 struct OpenMPRun {
-  double points, work_ns;
+  double points;
   bool parallel;
 };
 
@@ -60,21 +59,19 @@ OpenMPRun step_openmp(benchmark::State& state, Tissue tissue, const sinew::OpenM
   const double points = double(scene.template tissue<0>().point_count());
   sinew::bench::per_element(state, points);
   if (bytes_per_point > 0) sinew::bench::bandwidth(state, bytes_per_point * points);
-  return {points, scene.estimated_work_ns(), scene.execution().threads != 1};
+  return {points, scene.execution().threads != 1};
 }
 
 /// A scene of one tissue with the OpenMP policy: scaling from 1k to 1M points, on state.range(2)
-/// threads. state.range(1) = 0 keeps the scene's own decision (OpenMP::scene_serial_below_ns: a scene
-/// whose estimated work is below it runs every pass on one thread), 1 makes every pass parallel
-/// (threshold 0). "work_us" is the scene's estimated work per force evaluation, "parallel" 1 where
-/// its passes run on more than one thread.
+/// threads. state.range(1) = 0 keeps the scene's own decision (OpenMP::scene_serial_below_points: a
+/// scene of fewer points runs every pass on one thread), 1 makes every pass parallel (threshold 0).
+/// "parallel" is 1 where its passes run on more than one thread.
 template <class Tissue>
 void scene_openmp(benchmark::State& state, Tissue tissue, double bytes_per_point) {
   sinew::OpenMP exec;
   exec.threads = int(state.range(2));
-  if (state.range(1) == 1) exec.scene_serial_below_ns = 0;
+  if (state.range(1) == 1) exec.scene_serial_below_points = 0;
   const OpenMPRun run = step_openmp(state, std::move(tissue), exec, bytes_per_point);
-  state.counters["work_us"] = run.work_ns * 1e-3;
   state.counters["parallel"] = run.parallel ? 1 : 0;
 }
 
@@ -90,13 +87,27 @@ void BM_SkinSceneOpenMP(benchmark::State& state) {
   scene_openmp(state, sinew::ShapeMatchingSkin<S>(sinew::model::box_lattice<S>(n, n, n, 0.01, 100, 0.1, 0.001)), 0.0);
 }
 
-/// The skin's work estimate (ShapeMatchingSkin::work_ns, with the state's updates: the scene's
-/// estimated_work_ns) against what a step takes: a free n x n x n box lattice (n = state.range(0))
-/// in precision T, with the grid kernels (state.range(1) = 1) or the general ones (0), at
-/// state.range(2) rotation steps an evaluation, on state.range(3) threads with every pass parallel
-/// (one thread: every pass on the calling thread). "estimate_ns" is the estimate per point, to set
-/// beside ns_per_elem on one thread; "parallel" is the scene's own decision on two threads (1:
-/// every pass parallel, for an estimate at or above OpenMP::scene_serial_below_ns; 0: serial).
+/// A cost model of the skin's force evaluation on one thread [ns], fitted on this project's machines
+/// (2 cores of an AMD EPYC) to BM_SkinWork at one and three rotation steps i, less the state's updates:
+/// per point for the grid kernels (float 2.2 + 1.25 i, double 6.0 + 2.9 i), per element for the
+/// general ones (float 27 + 1.3 i, double 35 + 3.4 i); and 0.25 ns for each state value an update
+/// touches. For choosing OpenMP::scene_serial_below_points on a machine like these
+/// (docs/performance.md); the library itself holds no such constants.
+template <class T>
+double fitted_skin_work_ns(const sinew::ShapeMatchingSkin<T>& skin, int iterations) {
+  const bool single = sizeof(T) <= 4;
+  const double i = iterations;
+  const double fit = skin.uses_grid() ? (single ? 2.2 + 1.25 * i : 6.0 + 2.9 * i) * double(skin.point_count())
+                                      : (single ? 27.0 + 1.3 * i : 35.0 + 3.4 * i) * double(skin.element_count());
+  return fit + 0.25 * 3 * double(skin.point_count());
+}
+
+/// The skin's fitted cost model (fitted_skin_work_ns) against what a step takes: a free n x n x n box
+/// lattice (n = state.range(0)) in precision T, with the grid kernels (state.range(1) = 1) or the
+/// general ones (0), at state.range(2) rotation steps an evaluation, on state.range(3) threads with
+/// every pass parallel (one thread: every pass on the calling thread). "estimate_ns" is the model
+/// per point, to set beside ns_per_elem on one thread; "parallel" is the scene's own decision on two
+/// threads (1: every pass parallel, for at least OpenMP::scene_serial_below_points points; 0: serial).
 template <class T>
 void BM_SkinWork(benchmark::State& state) {
   const int n = int(state.range(0));
@@ -105,10 +116,12 @@ void BM_SkinWork(benchmark::State& state) {
   spec.iterations = int(state.range(2));
   sinew::OpenMP exec;
   exec.threads = int(state.range(3));
-  exec.scene_serial_below_ns = 0;
-  const OpenMPRun run = step_openmp(state, sinew::ShapeMatchingSkin<T>(std::move(spec)), exec, 0.0);
-  state.counters["estimate_ns"] = run.work_ns / run.points;
-  state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, run.work_ns).threads != 1;
+  exec.scene_serial_below_points = 0;
+  const sinew::ShapeMatchingSkin<T> skin(spec);
+  const double estimate = fitted_skin_work_ns(skin, spec.iterations);
+  const OpenMPRun run = step_openmp(state, skin, exec, 0.0);
+  state.counters["estimate_ns"] = estimate / run.points;
+  state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, sinew::index(run.points)).threads != 1;
 }
 
 /// The same work written by hand over the same arrays: gather, constrain, update.

@@ -268,9 +268,8 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   options.check_interval = args.check_interval;
   sinew::OpenMP exec;
   exec.threads = args.threads;
-  // threads asked for: every pass in parallel (by its own estimate the knee is small enough to run on one thread;
-  // docs/benchmarks.md, "Scaling")
-  if (args.threads > 1) exec.scene_serial_below_ns = 0;
+  // threads asked for: every pass in parallel (the knee has fewer points than the scene's default threshold for it)
+  if (args.threads > 1) exec.scene_serial_below_points = 0;
   std::optional<Scene> built;
   built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
   out.suggested_dt = sinew::suggest_dt(*built);

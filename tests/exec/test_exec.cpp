@@ -107,13 +107,6 @@ int this_thread() {
 #endif
 }
 
-/// A kernel whose index weighs 4 elements of a pass (as kernels::MoveAttached), recording the thread of each index.
-struct WeightedKernel {
-  static constexpr sinew::index pass_weight = 4;
-  int* thread;
-  void operator()(sinew::index i) const { thread[i] = this_thread(); }
-};
-
 /// A kernel whose index is a block of 256 elements, recording the thread of each block.
 struct BlockKernel {
   static constexpr int block_size = 256;
@@ -127,8 +120,8 @@ TEST_CASE("OpenMP: a blocked kernel's pass counts its elements against serial_be
   STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::SpringChainAccelBlocked<double>>::value == 256);
   auto plain = [](sinew::index) {};
   STATIC_REQUIRE(sinew::detail::elements_per_index<decltype(plain)>::value == 1);
-  // the scattered attached points' pass weighs 4 elements an entry, the contiguous runs' 1
-  STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::MoveAttached<double>>::value == 4);
+  // the attached points' passes count one element an entry
+  STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::MoveAttached<double>>::value == 1);
   STATIC_REQUIRE(sinew::detail::elements_per_index<sinew::kernels::MoveAttachedRun<double>>::value == 1);
   // 100 blocks are 25 600 elements, past the default threshold of 16 384: they run in parallel;
   // 50 blocks (12 800 elements) run on the calling thread
@@ -169,17 +162,17 @@ TEST_CASE("OpenMP: a team of one thread runs every pass on the calling thread", 
 TEST_CASE("OpenMP: step_policy runs a light scene on one thread and a heavy one wholly in parallel", "[exec]") {
   sinew::OpenMP p;
   p.threads = 2;
-  p.scene_serial_below_ns = 50000;
-  const sinew::OpenMP light = sinew::step_policy(p, 49999.0);
+  p.scene_serial_below_points = 10000;
+  const sinew::OpenMP light = sinew::step_policy(p, sinew::index(9999));
   CHECK(light.threads == 1);
   CHECK(light.serial_below == p.serial_below);
-  const sinew::OpenMP heavy = sinew::step_policy(p, 50000.0);
+  const sinew::OpenMP heavy = sinew::step_policy(p, sinew::index(10000));
   CHECK(heavy.threads == 2);
   CHECK(heavy.serial_below == 1024);
   // the threshold 0 makes every scene parallel; a lower per-pass threshold is kept
-  p.scene_serial_below_ns = 0;
+  p.scene_serial_below_points = 0;
   p.serial_below = 0;
-  CHECK(sinew::step_policy(p, 0.0).serial_below == 0);
+  CHECK(sinew::step_policy(p, sinew::index(0)).serial_below == 0);
   // a policy without step_policy is kept as it is
   STATIC_REQUIRE(sinew::detail::has_step_policy<sinew::OpenMP>::value);
   STATIC_REQUIRE_FALSE(sinew::detail::has_step_policy<sinew::Serial>::value);
@@ -217,21 +210,5 @@ TEST_CASE("OpenMP: a pass over a laid-out flat state gives each thread the value
     CHECK(std::count(by_point.begin(), by_point.end(), 1) == m - m / 2);
 #endif
     start += 3 * m;
-  }
-}
-
-TEST_CASE("OpenMP: a weighted kernel's pass counts pass_weight elements an index against serial_below", "[exec]") {
-  // a parallel scene's passes: serial_below 1024, so 300 entries of weight 4 (1200) run on both threads, 200 (800)
-  // on the calling one
-  for (const sinew::index n : {300, 200}) {
-    std::vector<int> thread(std::size_t(n), -1);
-    const sinew::OpenMP two{1024, 2};
-    sinew::for_each(two, n, WeightedKernel{thread.data()});
-    const bool parallel = std::count(thread.begin(), thread.end(), 0) < n;
-#if defined(_OPENMP)
-    CHECK(parallel == (n * 4 >= 1024));
-#else
-    CHECK_FALSE(parallel);
-#endif
   }
 }

@@ -58,7 +58,7 @@ TEST_CASE("Scene: results are bitwise the same on Serial and on 1 and 2 OpenMP t
   };
   const auto serial = run(knee_scene<sinew::SemiImplicitEuler>());
   const auto one = run(knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{0, 1}));
-  // scene_serial_below_ns = 0: every pass of this small scene in parallel, not the one-thread decision
+  // scene_serial_below_points = 0: every pass of this small scene in parallel, not the one-thread decision
   const auto two = run(knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{0, 2, 0}));
   REQUIRE(serial.size() == one.size());
   CHECK(std::memcmp(serial.data(), one.data(), serial.size() * sizeof(S)) == 0);
@@ -123,20 +123,19 @@ TEST_CASE("DeviceScene: on host memory, the knee's steps are bitwise the same on
   CHECK(std::memcmp(serial.data(), two.data(), serial.size() * sizeof(S)) == 0);
 }
 
-TEST_CASE("Scene: OpenMP decides once for every pass, by the scene's estimated work", "[scene][exec]") {
-  // the knee's muscles: 6 muscles of 8 segments, 54 points, one knee dof; the work estimate is
-  // 1.5 ns a muscle point and 0.25 ns a state value: 1.5 * 54 + 0.25 * (3 * 54 + 1) = 121.75 ns
+TEST_CASE("Scene: OpenMP decides once for every pass, by the scene's points", "[scene][exec]") {
+  // the knee's muscles: 6 muscles of 8 segments, 54 points
   const auto small = knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, sinew::OpenMP{16384, 2});
   const sinew::index points = small.tissue<0>().point_count();
   REQUIRE(points == 54);
-  CHECK(small.estimated_work_ns() == Approx(1.5 * points + 0.25 * double(3 * points + 1)));
-  // far below the threshold: a team of one, so every pass runs on the calling thread
+  CHECK(small.point_count() == 54);
+  // far below the threshold (10000 points): a team of one, so every pass runs on the calling thread
   CHECK(small.execution().threads == 1);
   CHECK(small.execution().serial_below == 16384);
-  // a threshold below the estimate: two threads, and every pass of 1024 elements or more in
-  // parallel (16384 lowered), so that each thread keeps its part of the arrays
+  // a threshold at the points: two threads, and every pass of 1024 elements or more in parallel
+  // (16384 lowered), so that each thread keeps its part of the arrays
   sinew::OpenMP low{16384, 2};
-  low.scene_serial_below_ns = small.estimated_work_ns() / 2;
+  low.scene_serial_below_points = 54;
   const auto big = knee_scene<sinew::SemiImplicitEuler, sinew::OpenMP>(1e-4, low);
   CHECK(big.execution().threads == 2);
   CHECK(big.execution().serial_below == 1024);

@@ -139,36 +139,6 @@ TEST_CASE("ShapeMatchingSkin: bitwise the same on 1 and 2 OpenMP threads", "[tis
   CHECK(std::memcmp(one.data(), two.data(), one.size() * sizeof(S)) == 0);
 }
 
-TEST_CASE("ShapeMatchingSkin: the work estimate follows the points, the rotation steps, the precision and kernels",
-          "[tissue][skin][exec]") {
-  // what a Scene's serial-or-parallel decision rests on (work_ns): proportional to the points where the grid
-  // kernels' passes run over points, to the elements where the general fit runs over elements; affine in the
-  // rotation steps; less in float than in double, less with the grid kernels than with the general ones
-  auto work = [](auto zero, int n, int iterations, bool grid) {
-    using S = decltype(zero);
-    sinew::SkinSpec<S> spec = box<S>(n, n, n, S(0.01), 50, S(0.05), grid);
-    spec.iterations = iterations;
-    const sinew::ShapeMatchingSkin<S> skin(spec);
-    REQUIRE(skin.uses_grid() == grid);
-    return skin.work_ns();
-  };
-  for (const bool grid : {true, false}) {
-    INFO((grid ? "grid" : "general") << " kernels");
-    // 12^3 against 6^3 points, 11^3 against 5^3 elements
-    const double scale = grid ? 8.0 : 1331.0 / 125.0;
-    CHECK(work(0.0, 12, 3, grid) == Approx(work(0.0, 6, 3, grid) * scale));
-    CHECK(work(0.0f, 12, 3, grid) == Approx(work(0.0f, 6, 3, grid) * scale));
-    CHECK(work(0.0, 8, 3, grid) - work(0.0, 8, 2, grid) == Approx(work(0.0, 8, 2, grid) - work(0.0, 8, 1, grid)));
-    CHECK(work(0.0, 8, 2, grid) > work(0.0, 8, 1, grid));
-    CHECK(work(0.0f, 8, 2, grid) > work(0.0f, 8, 1, grid));
-    for (const int it : {1, 3}) CHECK(work(0.0f, 8, it, grid) < work(0.0, 8, it, grid));
-  }
-  for (const int it : {1, 3}) {
-    CHECK(work(0.0, 8, it, true) < work(0.0, 8, it, false));
-    CHECK(work(0.0f, 8, it, true) < work(0.0f, 8, it, false));
-  }
-}
-
 TEST_CASE("ShapeMatchingSkin: the grid kernels' blocks give the bits of one pass each", "[tissue][skin]") {
   // 100 steps of a 12 x 10 x 8 lattice (960 points, 120 a layer) in blocks that split layers,
   // rows and the last block unevenly, against one fit pass and one gather a step; 1 and 2 threads

@@ -50,18 +50,18 @@ struct has_flat_layout<E, std::enable_if_t<std::is_same_v<decltype(E::layout), F
 template <class E, class = void>
 struct has_step_policy : std::false_type {};
 template <class E>
-struct has_step_policy<E, std::void_t<decltype(step_policy(std::declval<const E&>(), 0.0))>> : std::true_type {};
+struct has_step_policy<E, std::void_t<decltype(step_policy(std::declval<const E&>(), index{}))>> : std::true_type {};
 
-/// The policy a Scene of the given work per force evaluation [ns on one thread] steps with: the policy's own
-/// `step_policy(e, work_ns)` where it offers one (OpenMP), else the policy unchanged.
+/// The policy a Scene of `points` tissue points steps with: the policy's own `step_policy(e, points)` where it offers
+/// one (OpenMP), else the policy unchanged.
 template <class E>
-E step_policy_for(const E& e, double work_ns) {
+E step_policy_for(const E& e, index points) {
   if constexpr (has_step_policy<E>::value) {
-    static_assert(std::is_same_v<decltype(step_policy(e, work_ns)), E>,
-                  "sinew: step_policy(e, work_ns) must return the policy's own type");
-    return step_policy(e, work_ns);
+    static_assert(std::is_same_v<decltype(step_policy(e, points)), E>,
+                  "sinew: step_policy(e, points) must return the policy's own type");
+    return step_policy(e, points);
   } else {
-    (void)work_ns;
+    (void)points;
     return e;
   }
 }

@@ -17,10 +17,9 @@ namespace sinew {
 
 /// Runs kernels in an OpenMP parallel region, each thread on one contiguous share of the indices. Passes
 /// shorter than `serial_below` elements, and every pass when the team has one thread, run serially: a parallel region
-/// costs about 3 us here, more than such a pass (see docs/benchmarks.md for the measured crossover). A kernel whose
-/// index is a block of elements says so with a static `block_size` (SpringChainAccelBlocked), and its pass counts
-/// n x block_size elements; one whose index costs more than a streaming pass's element, with a static `pass_weight`
-/// (MoveAttached's scattered writes). Without OpenMP at compile time it runs serially.
+/// costs microseconds, more than such a pass (docs/performance.md). A kernel whose index is a block of elements says
+/// so with a static `block_size` (SpringChainAccelBlocked), and its pass counts n x block_size elements. Without
+/// OpenMP at compile time it runs serially.
 ///
 /// Thread t of T takes [n t / T, n (t + 1) / T) of a pass of n indices. A pass of exactly `layout.size` indices
 /// (an integrator's pass over a scene's flat state) is split block by block instead: thread t takes the same share
@@ -34,24 +33,19 @@ struct OpenMP {
   index serial_below = 16384;
   /// Threads per parallel region; 0 takes OpenMP's default.
   int threads = 0;
-  /// A Scene whose estimated work per force evaluation on one thread is below this [ns] runs every pass of its step
-  /// on the calling thread; a larger one runs every pass in parallel. 0 makes every scene parallel. The default is
-  /// the crossover measured here for muscle and for skin scenes (docs/benchmarks.md, "Scaling").
-  double scene_serial_below_ns = 50000;
+  /// A Scene with fewer points than this (its tissues' points together) runs every pass of its step on the calling
+  /// thread; a larger one runs every pass in parallel. 0 makes every scene parallel. A plain default: where the
+  /// crossover lies depends on the tissues and the machine, and docs/performance.md says how to find it.
+  index scene_serial_below_points = 10000;
   /// The flat state that a pass of `layout.size` indices runs over (set by the Scene).
   FlatLayout layout = {};
 };
 
 namespace detail {
 /// Elements per index of a kernel, as a pass's length counts against serial_below: its static `block_size` (an index
-/// is a block of elements) or `pass_weight` (an index costs as much as that many elements of a streaming pass:
-/// kernels::MoveAttached) if it has one, else 1.
+/// is a block of elements) if it has one, else 1.
 template <class K, class = void>
-struct index_weight : std::integral_constant<index, 1> {};
-template <class K>
-struct index_weight<K, std::void_t<decltype(K::pass_weight)>> : std::integral_constant<index, K::pass_weight> {};
-template <class K, class = void>
-struct elements_per_index : index_weight<K> {};
+struct elements_per_index : std::integral_constant<index, 1> {};
 template <class K>
 struct elements_per_index<K, std::void_t<decltype(K::block_size)>> : std::integral_constant<index, K::block_size> {};
 
@@ -110,14 +104,13 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
   }
 }
 
-/// The policy a Scene steps with, given its estimated work per force evaluation on one thread [ns]: below
-/// `scene_serial_below_ns` a team of one (every pass on the calling thread); otherwise every pass of 1024 elements or
-/// more in parallel (or the policy's own lower `serial_below`), so that each thread keeps the same part of the arrays
-/// from pass to pass. Shorter passes (a few muscles' attached ends) touch too few cache lines to matter; a longer list
-/// of scattered attached points counts four elements an entry (kernels::MoveAttached::pass_weight).
-inline OpenMP step_policy(const OpenMP& p, double work_ns) {
+/// The policy a Scene of `points` points steps with: below `scene_serial_below_points` a team of one (every pass on
+/// the calling thread); otherwise every pass of 1024 elements or more in parallel (or the policy's own lower
+/// `serial_below`), so that each thread keeps the same part of the arrays from pass to pass. Shorter passes (a few
+/// muscles' attached ends) touch too few cache lines to matter.
+inline OpenMP step_policy(const OpenMP& p, index points) {
   OpenMP s = p;
-  if (work_ns < p.scene_serial_below_ns)
+  if (points < p.scene_serial_below_points)
     s.threads = 1;
   else
     s.serial_below = p.serial_below < 1024 ? p.serial_below : 1024;

@@ -202,8 +202,8 @@ class BasicScene {
     });
     joint_offset_ = off;
     n_ = off + skeleton_.dof_count();
-    // one decision for every pass of the step (OpenMP: all serial or all parallel, by the work)
-    if constexpr (detail::has_step_policy<Exec>::value) exec_ = detail::step_policy_for(exec_, estimated_work_ns());
+    // one decision for every pass of the step (OpenMP: all serial or all parallel, by the points)
+    if constexpr (detail::has_step_policy<Exec>::value) exec_ = detail::step_policy_for(exec_, point_count());
     q_.assign(static_cast<std::size_t>(n_), S(0));
     v_.assign(static_cast<std::size_t>(n_), S(0));
     // the integrator's arrays each from a cache line, as the state's (AlignedVector)
@@ -347,12 +347,11 @@ class BasicScene {
   /// The execution policy the scene runs its kernels with (also for collision rules): the one it was given, after
   /// its decision for the whole step (`step_policy`; for OpenMP, every pass serial or every pass parallel).
   const Exec& execution() const { return exec_; }
-  /// Nanoseconds of one thread that one force evaluation takes, as estimated for that decision: each tissue's
-  /// work (`work_ns()`, or 1.5 ns a point) and 0.25 ns for each value of the state that an update pass touches.
-  double estimated_work_ns() const {
-    double w = 0.25 * double(n_);
-    for_each_tissue([&](const auto& t, std::size_t) { w += detail::tissue_work_ns(t); });
-    return w;
+  /// The points of every tissue together (what the execution policy's step decision counts).
+  index point_count() const {
+    index n = 0;
+    for (const index c : point_counts_) n += c;
+    return n;
   }
   /// What a stateful collision rule keeps between steps (its contacts; see FullCollision).
   const typename detail::collision_state<Collision, S>::type& collision_state() const { return collision_state_; }

@@ -30,13 +30,6 @@ SINEW_HD SINEW_INLINE void move_with_pose(const Pose<S>& pose, const S* local, i
 /// `local[3 j..3 j + 2]` in the frame of bone `bone[j]`, \f$ x = R\,l + o,\; v = v_o + \omega \times (x - o) \f$.
 template <class S>
 struct MoveAttached {
-  /// Against OpenMP's serial_below an entry counts as 4 elements: it writes six cache lines scattered over the points
-  /// (positions and velocities, three blocks each), lines that a parallel scene's other passes leave in either
-  /// thread's cache, so that on one thread they cross between the cores every step. 941 scattered chain ends of a
-  /// 16k-point muscle scene on two threads took 55-60 us a step with this pass on one thread, 40-42 on both
-  /// (docs/benchmarks.md, "Scaling"); with a parallel scene's serial_below of 1024, lists of 256 entries or more
-  /// now run on both.
-  static constexpr index pass_weight = 4;
   const Pose<S>* poses;
   const index* point;
   const index* bone;

@@ -70,22 +70,6 @@ struct is_tissue<
             std::declval<Points<const typename T::scalar>>(), std::declval<Eigen::Matrix<typename T::scalar, 3, 1>>())),
         decltype(std::declval<const T&>().describe_point(index{}))>> : std::true_type {};
 
-template <class T, class = void>
-struct has_work_ns : std::false_type {};
-template <class T>
-struct has_work_ns<T, std::void_t<decltype(double(std::declval<const T&>().work_ns()))>> : std::true_type {};
-
-/// Nanoseconds of one thread that one force evaluation of tissue t takes: its `work_ns()` where it offers one, else
-/// that of a light tissue, 1.5 ns a point (the spring pass's cost here; docs/benchmarks.md). A Scene sums it to decide
-/// whether its step runs in parallel (OpenMP::scene_serial_below_ns).
-template <class T>
-double tissue_work_ns(const T& t) {
-  if constexpr (has_work_ns<T>::value)
-    return double(t.work_ns());
-  else
-    return 1.5 * double(t.point_count());
-}
-
 }  // namespace detail
 
 /// True when T models the Tissue concept.

@@ -432,24 +432,6 @@ class ShapeMatchingSkin {
     attached_.visit_arrays(f);
   }
 
-  /// Nanoseconds of one thread per force evaluation, for a Scene to choose serial or parallel passes: a part for the
-  /// corners' loads, the gather and the stores, and a part for each rotation step (i = `iterations`),
-  ///   grid kernels, per point (their fit runs over the padded cells, about one a point):
-  ///     float 2.2 + 1.25 i, double 6.0 + 2.9 i;
-  ///   general kernels, per element (their fit runs over the elements, their gather over 8 slots an element):
-  ///     float 27 + 1.3 i, double 35 + 3.4 i;
-  /// fitted to one thread's step on a free box lattice of 8k points (6859 elements) at one and three steps, less the
-  /// state's updates (bench_scene's BM_SkinWork; docs/benchmarks.md, "The skin's work estimate"). The knee's fat
-  /// (1088 points, 528 elements, general kernels) takes 20 and 23 us at one and three steps, where this gives 20.3
-  /// and 23.8. One estimate for every size: the decision matters near the threshold's tens of microseconds, where
-  /// a lattice is in cache.
-  double work_ns() const {
-    const bool single = sizeof(S) <= 4;
-    if (uses_grid())
-      return (single ? 2.2 + 1.25 * spec_.iterations : 6.0 + 2.9 * spec_.iterations) * double(point_count());
-    return (single ? 27.0 + 1.3 * spec_.iterations : 35.0 + 3.4 * spec_.iterations) * double(element_count());
-  }
-
   /// Energy scale: the work to collapse every element, sum of k_e times its rest size squared.
   S energy_scale() const {
     const RestOffsets r = rest_offsets();

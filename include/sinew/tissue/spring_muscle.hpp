@@ -327,10 +327,6 @@ class SpringMuscle {
     if (surface_) surface_->visit_arrays(f);
   }
 
-  /// Nanoseconds of one thread per force evaluation: 1.5 ns a point, the spring pass measured in cache here
-  /// (bench_exec, docs/benchmarks.md). A Scene sums it to choose serial or parallel passes.
-  double work_ns() const { return 1.5 * double(n_); }
-
   /// A bound on the energy that the tissue's forces and gravity can put in: sum of F_max times
   /// rest length over the muscles [J] (docs/model.md, "Instability").
   S energy_scale() const {
