@@ -44,17 +44,17 @@ case "${1:-}" in
       cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_FUZZ=ON \
         -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
       cmake --build build-fuzz -j "$jobs"
-      ctest --test-dir build-fuzz -j "$jobs" --output-on-failure
+      ctest --test-dir build-fuzz -j "$jobs" --output-on-failure --no-tests=error
       # the OpenMP tests under ThreadSanitizer, with LLVM's libomp and its Archer tool, which gives
-      # TSan OpenMP's synchronisation
-      omp_tests=(test_exec test_scene test_allocation test_shape_matching_skin test_knee)
+      # TSan OpenMP's synchronisation (test_allocation replaces operator new, as TSan's runtime does)
+      omp_tests=(test_exec test_scene test_shape_matching_skin test_knee)
       cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_BUILD_TESTS=ON \
         -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
         -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=thread"
       cmake --build build-tsan -j "$jobs" --target "${omp_tests[@]}"
       archer="$(dirname "$(readlink -f "$(command -v clang++)")")/../lib/libarcher.so"
       OMP_TOOL_LIBRARIES="$archer" TSAN_OPTIONS="ignore_noninstrumented_modules=1 halt_on_error=1" \
-        ctest --test-dir build-tsan -j "$jobs" --output-on-failure -R "^($(IFS='|'; echo "${omp_tests[*]}")): "
+        ctest --test-dir build-tsan -j "$jobs" --output-on-failure --no-tests=error -R "^($(IFS='|'; echo "${omp_tests[*]}")):"
     else
       echo "dev.sh: clang++ not found: the fuzz and ThreadSanitizer runs are left out"
     fi
