@@ -186,6 +186,12 @@ add_test(NAME "docs: the C++ examples of README.md compile and run"
     "-DLIBS=${readme_libs}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_snippets.cmake)
 
+# docs/scene.md's example of building and stepping a scene compiles
+add_test(NAME "docs: the example of docs/scene.md compiles"
+  COMMAND ${CMAKE_COMMAND} -DPAGE=${PROJECT_SOURCE_DIR}/docs/scene.md -DOUT=${CMAKE_CURRENT_BINARY_DIR}/scene_doc.cpp
+    -DCXX=${CMAKE_CXX_COMPILER} "-DFLAGS=-std=c++17 -fopenmp -I${PROJECT_SOURCE_DIR}/include -I${EIGEN3_INCLUDE_DIR}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/docs_snippet.cmake)
+
 # each concept page ends with a user-written policy that compiles
 foreach(page IN ITEMS integrator tissue collision execution)
   add_test(NAME "docs: the example of docs/concepts/${page}.md compiles"
