@@ -75,6 +75,172 @@ struct StackFrame {
 
 }  // namespace detail
 
+namespace detail {
+
+/// What the steps of knee_model_from_slices share: the stack, its frame, the labels' kinds, the
+/// pixel count of every label in every slice, and the slices kept for the lattices.
+struct SliceLabels {
+  const io::SliceStack& st;
+  StackFrame frame;
+  LabelMask solid{}, in_leg{};
+  std::vector<std::array<long, 256>> count;
+  std::vector<int> kept;
+
+  template <class S>
+  SliceLabels(const io::SliceStack& stack, const SliceModelOptions<S>& o) : st(stack), frame{stack} {
+    const io::Manifest& mf = st.manifest;
+    const int nz = st.size[2];
+    for (const auto& [label, info] : mf.labels) {
+      solid[std::size_t(label)] = info.kind == io::TissueKind::bone || info.kind == io::TissueKind::muscle;
+      in_leg[std::size_t(label)] = info.kind != io::TissueKind::background;
+    }
+    // pixel counts of every label in every slice
+    count.assign(std::size_t(nz), std::array<long, 256>{});
+    for (int k = 0; k < nz; ++k)
+      for (std::size_t i = 0; i < frame.per_slice(); ++i) ++count[std::size_t(k)][frame.slice(k)[i]];
+    // slices kept for the lattices
+    const int every = std::max(1, int(std::lround(double(o.fat.ring_spacing) / mf.spacing[2])));
+    kept = o.slices > 0 ? evenly_spaced_slices(nz, o.slices) : every_nth_slice(nz, every);
+  }
+  /// A label as messages name it: kind, name, value and manifest line.
+  std::string label_name(int label) const {
+    const io::LabelInfo& info = st.manifest.labels.at(label);
+    return std::string(io::kind_name(info.kind)) + " '" + info.name + "' (label " + std::to_string(label) +
+           ", manifest line " + std::to_string(info.line) + ")";
+  }
+};
+
+/// Muscle `label`'s chain and rest rings from the slices: the axis through its regions' centres
+/// (its first and last slice, and the kept ones between), resampled to o.segments springs at equal
+/// arc length, each ring the polygons interpolated vertex by vertex; its ends attached to the bones
+/// of o.muscles at the end points; its mass the region's voxel volume times o.muscle_density.
+template <class S>
+std::pair<MuscleSpec<S>, SurfaceSpec<S>> muscle_from_slices(const SliceLabels& L, int label, const Skeleton<S>& sk,
+                                                            const std::vector<Pose<S>>& poses,
+                                                            const SliceModelOptions<S>& o) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const io::Manifest& mf = L.st.manifest;
+  const StackFrame& frame = L.frame;
+  const int nx = L.st.size[0], ny = L.st.size[1], nz = L.st.size[2];
+  const index K = o.muscle_rays, n = o.segments;
+  const io::LabelInfo& info = mf.labels.at(label);
+  const std::string who = L.label_name(label);
+  std::vector<int> present;
+  long voxels = 0;
+  for (int k = 0; k < nz; ++k)
+    if (L.count[std::size_t(k)][std::size_t(label)] > 0)
+      present.push_back(k), voxels += L.count[std::size_t(k)][std::size_t(label)];
+  for (std::size_t i = 1; i < present.size(); ++i)
+    if (present[i] != present[i - 1] + 1)
+      throw InvalidInput(frame.where(present[i - 1] + 1) + ": " + who + " is missing from this slice, between its " +
+                         "first and last: a muscle must occupy one run of slices");
+  if (present.size() < 2) throw InvalidInput(mf.path.string() + ": " + who + " occupies fewer than two slices");
+  const KneeMuscle<S>* km = find_knee_muscle(o.muscles, info.name);
+  if (km == nullptr)
+    throw InvalidInput(mf.path.string() + ": " + who +
+                       " has no entry in SliceModelOptions::muscles (attachment bones, F_max, stiffness)");
+  // the polygons of its first and last slice and of the kept slices between
+  const int k0 = present.front(), k1 = present.back();
+  std::vector<int> ks{k0};
+  for (int k : L.kept)
+    if (k > k0 && k < k1) ks.push_back(k);
+  ks.push_back(k1);
+  std::vector<vec3> centre;
+  std::vector<std::vector<vec3>> ring;
+  for (int k : ks) {
+    const RadialPolygon poly =
+        radial_polygon(frame.slice(k), nx, ny, std::uint8_t(label), int(K), frame.where(k) + ": " + who);
+    centre.push_back(frame.world<S>(poly.centre, k));
+    ring.emplace_back();
+    for (const auto& v : poly.vertices) ring.back().push_back(frame.world<S>(v, k));
+  }
+  // the chain: n + 1 points at equal arc length along the centres, rings interpolated
+  std::vector<S> arc{0};
+  for (std::size_t j = 1; j < centre.size(); ++j) arc.push_back(arc.back() + (centre[j] - centre[j - 1]).norm());
+  MuscleSpec<S> m;
+  SurfaceSpec<S> surf;
+  surf.ring_vertices = K;
+  for (index i = 0; i <= n; ++i) {
+    const S target = arc.back() * S(i) / S(n);
+    std::size_t j = 0;
+    while (j + 2 < arc.size() && arc[j + 1] < target) ++j;
+    const S t = std::clamp((target - arc[j]) / (arc[j + 1] - arc[j]), S(0), S(1));
+    m.path.push_back(centre[j] + t * (centre[j + 1] - centre[j]));
+    surf.rest_rings.emplace_back();
+    for (index v = 0; v < K; ++v)
+      surf.rest_rings.back().push_back(ring[j][std::size_t(v)] +
+                                       t * (ring[j + 1][std::size_t(v)] - ring[j][std::size_t(v)]));
+  }
+  m.name = info.name;
+  m.segments = n;
+  m.mass = S(double(voxels) * mf.spacing[0] * mf.spacing[1] * mf.spacing[2]) * o.muscle_density;
+  m.stiffness = km->stiffness;
+  m.max_force = km->max_force;
+  m.damping = spring_damping(km->stiffness, m.mass, n, o.zeta);
+  auto attach = [&](const char* bone, const vec3& p) {
+    const index b = sk.bone_index(bone);
+    const Pose<S>& pose = poses[std::size_t(b)];
+    return Attachment<S>{b, vec3(pose.R.transpose() * (p - pose.origin))};
+  };
+  m.origin = attach(km->origin_bone, m.path.front());
+  m.insertion = attach(km->insertion_bone, m.path.back());
+  return {std::move(m), std::move(surf)};
+}
+
+/// The fat's rings in kept slice k: rays from the centre of the slice's largest bone region
+/// (fat_rays); each inner point also o.fat.muscle_clearance outside the muscle surfaces on its ray
+/// (`reach`), each outer point o.fat.min_thickness beyond it. Appends the slice's inner and outer
+/// ring, its height and the skeleton bone its inner points ride on.
+template <class S>
+void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, const MuscleReach<S>& reach,
+                          const SliceModelOptions<S>& o, std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
+                          std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& outer, std::vector<S>& ring_z,
+                          std::vector<index>& ring_bone) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  const io::Manifest& mf = L.st.manifest;
+  const StackFrame& frame = L.frame;
+  const int nx = L.st.size[0], ny = L.st.size[1];
+  const FatOptions<S>& fo = o.fat;
+  const index R = fo.rays;
+  const auto& c = L.count[std::size_t(k)];
+  int bone = -1;
+  for (const auto& [label, info] : mf.labels)
+    if (info.kind == io::TissueKind::bone && c[std::size_t(label)] > 0 &&
+        (bone < 0 || c[std::size_t(label)] > c[std::size_t(bone)]))
+      bone = label;
+  if (bone < 0)
+    throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's rays start at the bone's centre");
+  const std::string who = frame.where(k) + ": fat";
+  const RadialPolygon bone_poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(bone), 3, who + " (its bone)");
+  const std::vector<FatRay> rays = fat_rays(frame.slice(k), nx, ny, bone_poly.centre, int(R), L.solid, L.in_leg, who);
+  const vec3 c3 = frame.world<S>(bone_poly.centre, k);
+  inner.emplace_back(), outer.emplace_back();
+  for (index w = 0; w < R; ++w) {
+    // the pixel rays turn clockwise seen from above (image y points to world -y); the lattice's
+    // rays turn counter-clockwise: world ray w is pixel ray (R - w) mod R
+    const int pr = int((R - w) % R);
+    const double th = 2 * M_PI * pr / double(R);
+    const Eigen::Vector2d d(std::cos(th), std::sin(th));
+    const vec3 a = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].inner * d, k);
+    const vec3 b = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].outer * d, k);
+    const vec3 u = (b - c3).normalized();
+    const S surf = reach(c3, std::atan2(u.y(), u.x()));
+    const S ri = std::max((a - c3).norm(), surf > 0 ? surf + fo.muscle_clearance : S(0));
+    const S ro = std::max((b - c3).norm(), ri + fo.min_thickness);
+    inner.back().push_back(c3 + ri * u);
+    outer.back().push_back(c3 + ro * u);
+  }
+  ring_z.push_back(c3.z());
+  const std::string& name = mf.labels.at(bone).name;
+  const auto mapped = std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == name; });
+  if (mapped == o.bones.end())
+    throw InvalidInput(mf.path.string() + ": " + L.label_name(bone) +
+                       " rides on no skeleton bone: map it in SliceModelOptions::bones");
+  ring_bone.push_back(sk.bone_index(mapped->second));
+}
+
+}  // namespace detail
+
 /// The knee model from a loaded slice stack in the world frame of leg_skeleton(leg) (the
 /// manifest's origin places it). Muscles: each muscle label's slices must form one run; the
 /// axis runs through the regions' centres (the first and last slice, and the kept ones between),
@@ -90,97 +256,19 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
                                     const SliceModelOptions<S>& o = {}) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const io::Manifest& mf = st.manifest;
-  const detail::StackFrame frame{st};
-  const int nx = st.size[0], ny = st.size[1], nz = st.size[2];
-  sinew::detail::require(nz >= 2, mf.path.string() + ": the model needs at least two slices");
+  sinew::detail::require(st.size[2] >= 2, mf.path.string() + ": the model needs at least two slices");
   Skeleton<S> sk = leg_skeleton<S>(leg);
   const std::vector<Pose<S>> poses = sk.initial_poses();
-  LabelMask solid{}, in_leg{};
-  for (const auto& [label, info] : mf.labels) {
-    solid[std::size_t(label)] = info.kind == io::TissueKind::bone || info.kind == io::TissueKind::muscle;
-    in_leg[std::size_t(label)] = info.kind != io::TissueKind::background;
-  }
-  auto label_name = [&](int label) {
-    const io::LabelInfo& info = mf.labels.at(label);
-    return std::string(io::kind_name(info.kind)) + " '" + info.name + "' (label " + std::to_string(label) +
-           ", manifest line " + std::to_string(info.line) + ")";
-  };
-  // pixel counts and centroids of every label in every slice
-  std::vector<std::array<long, 256>> count(std::size_t(nz), std::array<long, 256>{});
-  for (int k = 0; k < nz; ++k)
-    for (std::size_t i = 0; i < frame.per_slice(); ++i) ++count[std::size_t(k)][frame.slice(k)[i]];
+  const detail::SliceLabels labels(st, o);
 
-  // slices kept for the lattices
-  const int every = std::max(1, int(std::lround(double(o.fat.ring_spacing) / mf.spacing[2])));
-  const std::vector<int> kept = o.slices > 0 ? evenly_spaced_slices(nz, o.slices) : every_nth_slice(nz, every);
-
-  // --- muscles ---
+  // --- muscles: one chain and surface per muscle label ---
+  sinew::detail::require(o.muscle_rays >= 3 && o.segments >= 1,
+                         "knee_model_from_slices: needs muscle_rays >= 3 and segments >= 1");
   std::vector<MuscleSpec<S>> specs;
   std::vector<SurfaceSpec<S>> surfaces;
-  const index K = o.muscle_rays, n = o.segments;
-  sinew::detail::require(K >= 3 && n >= 1, "knee_model_from_slices: needs muscle_rays >= 3 and segments >= 1");
   for (const auto& [label, info] : mf.labels) {
     if (info.kind != io::TissueKind::muscle) continue;
-    const std::string who = label_name(label);
-    std::vector<int> present;
-    long voxels = 0;
-    for (int k = 0; k < nz; ++k)
-      if (count[std::size_t(k)][std::size_t(label)] > 0)
-        present.push_back(k), voxels += count[std::size_t(k)][std::size_t(label)];
-    for (std::size_t i = 1; i < present.size(); ++i)
-      if (present[i] != present[i - 1] + 1)
-        throw InvalidInput(frame.where(present[i - 1] + 1) + ": " + who + " is missing from this slice, between its " +
-                           "first and last: a muscle must occupy one run of slices");
-    if (present.size() < 2) throw InvalidInput(mf.path.string() + ": " + who + " occupies fewer than two slices");
-    const KneeMuscle<S>* km = find_knee_muscle(o.muscles, info.name);
-    if (km == nullptr)
-      throw InvalidInput(mf.path.string() + ": " + who +
-                         " has no entry in SliceModelOptions::muscles (attachment bones, F_max, stiffness)");
-    // the polygons of its first and last slice and of the kept slices between
-    const int k0 = present.front(), k1 = present.back();
-    std::vector<int> ks{k0};
-    for (int k : kept)
-      if (k > k0 && k < k1) ks.push_back(k);
-    ks.push_back(k1);
-    std::vector<vec3> centre;
-    std::vector<std::vector<vec3>> ring;
-    for (int k : ks) {
-      const RadialPolygon poly =
-          radial_polygon(frame.slice(k), nx, ny, std::uint8_t(label), int(K), frame.where(k) + ": " + who);
-      centre.push_back(frame.world<S>(poly.centre, k));
-      ring.emplace_back();
-      for (const auto& v : poly.vertices) ring.back().push_back(frame.world<S>(v, k));
-    }
-    // the chain: n + 1 points at equal arc length along the centres, rings interpolated
-    std::vector<S> arc{0};
-    for (std::size_t j = 1; j < centre.size(); ++j) arc.push_back(arc.back() + (centre[j] - centre[j - 1]).norm());
-    MuscleSpec<S> m;
-    SurfaceSpec<S> surf;
-    surf.ring_vertices = K;
-    for (index i = 0; i <= n; ++i) {
-      const S target = arc.back() * S(i) / S(n);
-      std::size_t j = 0;
-      while (j + 2 < arc.size() && arc[j + 1] < target) ++j;
-      const S t = std::clamp((target - arc[j]) / (arc[j + 1] - arc[j]), S(0), S(1));
-      m.path.push_back(centre[j] + t * (centre[j + 1] - centre[j]));
-      surf.rest_rings.emplace_back();
-      for (index v = 0; v < K; ++v)
-        surf.rest_rings.back().push_back(ring[j][std::size_t(v)] +
-                                         t * (ring[j + 1][std::size_t(v)] - ring[j][std::size_t(v)]));
-    }
-    m.name = info.name;
-    m.segments = n;
-    m.mass = S(double(voxels) * mf.spacing[0] * mf.spacing[1] * mf.spacing[2]) * o.muscle_density;
-    m.stiffness = km->stiffness;
-    m.max_force = km->max_force;
-    m.damping = spring_damping(km->stiffness, m.mass, n, o.zeta);
-    auto attach = [&](const char* bone, const vec3& p) {
-      const index b = sk.bone_index(bone);
-      const Pose<S>& pose = poses[std::size_t(b)];
-      return Attachment<S>{b, vec3(pose.R.transpose() * (p - pose.origin))};
-    };
-    m.origin = attach(km->origin_bone, m.path.front());
-    m.insertion = attach(km->insertion_bone, m.path.back());
+    auto [m, surf] = detail::muscle_from_slices<S>(labels, label, sk, poses, o);
     specs.push_back(std::move(m));
     surfaces.push_back(std::move(surf));
   }
@@ -190,51 +278,13 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
 
   // --- fat: rays from the bone's centre in each kept slice ---
   const MuscleReach<S> reach(sk, muscles);
-  const FatOptions<S>& fo = o.fat;
-  const index R = fo.rays;
   std::vector<std::vector<vec3>> inner, outer;
   std::vector<S> ring_z;
   std::vector<index> ring_bone;
-  for (int k : kept) {
-    const auto& c = count[std::size_t(k)];
-    int bone = -1;
-    for (const auto& [label, info] : mf.labels)
-      if (info.kind == io::TissueKind::bone && c[std::size_t(label)] > 0 &&
-          (bone < 0 || c[std::size_t(label)] > c[std::size_t(bone)]))
-        bone = label;
-    if (bone < 0)
-      throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's rays start at the bone's centre");
-    const std::string who = frame.where(k) + ": fat";
-    const RadialPolygon bone_poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(bone), 3, who + " (its bone)");
-    const std::vector<FatRay> rays = fat_rays(frame.slice(k), nx, ny, bone_poly.centre, int(R), solid, in_leg, who);
-    const vec3 c3 = frame.world<S>(bone_poly.centre, k);
-    inner.emplace_back(), outer.emplace_back();
-    for (index w = 0; w < R; ++w) {
-      // the pixel rays turn clockwise seen from above (image y points to world -y); the lattice's
-      // rays turn counter-clockwise: world ray w is pixel ray (R - w) mod R
-      const int pr = int((R - w) % R);
-      const double th = 2 * M_PI * pr / double(R);
-      const Eigen::Vector2d d(std::cos(th), std::sin(th));
-      const vec3 a = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].inner * d, k);
-      const vec3 b = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].outer * d, k);
-      const vec3 u = (b - c3).normalized();
-      const S surf = reach(c3, std::atan2(u.y(), u.x()));
-      const S ri = std::max((a - c3).norm(), surf > 0 ? surf + fo.muscle_clearance : S(0));
-      const S ro = std::max((b - c3).norm(), ri + fo.min_thickness);
-      inner.back().push_back(c3 + ri * u);
-      outer.back().push_back(c3 + ro * u);
-    }
-    ring_z.push_back(c3.z());
-    const std::string& name = mf.labels.at(bone).name;
-    const auto mapped = std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == name; });
-    if (mapped == o.bones.end())
-      throw InvalidInput(mf.path.string() + ": " + label_name(bone) +
-                         " rides on no skeleton bone: map it in SliceModelOptions::bones");
-    ring_bone.push_back(sk.bone_index(mapped->second));
-  }
-  SkinSpec<S> fat = layered_lattice<S>(inner, outer, fo.layers);
+  for (int k : labels.kept) detail::fat_rings_from_slice<S>(labels, k, sk, reach, o, inner, outer, ring_z, ring_bone);
+  SkinSpec<S> fat = layered_lattice<S>(inner, outer, o.fat.layers);
   const S knee_z = poses[std::size_t(sk.bone_index(LegNames::shank))].origin.z();
-  finish_fat(fat, ring_z, ring_bone, knee_z, fo);
+  finish_fat(fat, ring_z, ring_bone, knee_z, o.fat);
   ShapeMatchingSkin<S> skin(std::move(fat));
   return {std::move(sk), std::move(muscles), std::move(skin)};
 }
