@@ -146,6 +146,118 @@ inline std::vector<float> vertex_normals(const std::vector<float>& x, const std:
   return out;
 }
 
+/// The glTF JSON of a recording as glb_bytes builds it: its nodes, meshes, animation samplers and
+/// channels as comma-separated lists, and each tissue group's nodes.
+struct GltfDocument {
+  std::string meshes, nodes, samplers, channels;
+  std::vector<int> groups[3];  // node indices of bones, muscles, skin
+  int node_count = 0, sampler_count = 0, mesh_count = 0;
+
+  int add_node(const std::string& n) {
+    nodes += (nodes.empty() ? "" : ",") + n;
+    return node_count++;
+  }
+  int add_sampler(int input, int output) {
+    samplers += std::string(samplers.empty() ? "" : ",") + "{\"input\":" + std::to_string(input) +
+                ",\"output\":" + std::to_string(output) + ",\"interpolation\":\"LINEAR\"}";
+    return sampler_count++;
+  }
+  void add_channel(int sampler, int node, const char* path) {
+    channels += std::string(channels.empty() ? "" : ",") + "{\"sampler\":" + std::to_string(sampler) +
+                ",\"target\":{\"node\":" + std::to_string(node) + ",\"path\":\"" + path + "\"}}";
+  }
+};
+
+/// Mesh m of the recording into the document: its displayed vertices renumbered; a bone in its
+/// own frame, moved by its node's rotation and translation channels; a muscle or the skin in world
+/// positions with a morph target per frame after the first (and a muscle's colours by activation),
+/// driven by the shared weights sampler. Its buffers are appended to b in this order: positions,
+/// normals, colours, each target's, indices, then a bone's channels. A mesh without triangles adds
+/// nothing.
+inline void add_glb_mesh(GlbBuilder& b, GltfDocument& doc, const Recording& rec, std::size_t m, const GltfOptions& o,
+                         int time_acc, int weights_sampler) {
+  const std::size_t F = rec.frames.size();
+  const MeshTopology& t = rec.meshes[m];
+  // the vertices the displayed triangles use, renumbered
+  std::vector<std::int64_t> remap(std::size_t(t.points), -1);
+  std::vector<std::uint32_t> tri, used;
+  for (std::int32_t i : t.surface) {
+    auto& r = remap[std::size_t(i)];
+    if (r < 0) r = std::int64_t(used.size()), used.push_back(std::uint32_t(i));
+    tri.push_back(std::uint32_t(r));
+  }
+  if (tri.empty()) return;
+  auto gather = [&](const std::vector<float>& all) {
+    std::vector<float> v;
+    for (std::uint32_t i : used)
+      for (int d = 0; d < 3; ++d) v.push_back(all[3 * std::size_t(i) + std::size_t(d)]);
+    return v;
+  };
+  auto colours = [&](const MeshFrame& f) {
+    std::vector<float> c;
+    for (std::uint32_t i : used) {
+      const float a = std::min(1.0f, std::max(0.0f, f.point_activation[i]));
+      for (int d = 0; d < 3; ++d)
+        c.push_back(o.muscle_rest[std::size_t(d)] +
+                    a * (o.muscle_active[std::size_t(d)] - o.muscle_rest[std::size_t(d)]));
+    }
+    return c;
+  };
+  const bool bone = t.kind == MeshKind::bone, muscle = t.kind == MeshKind::muscle;
+  // bones: their own frame, moved by the node; others: world positions, morphed
+  const std::vector<float> base = gather(bone ? t.local : rec.frames[0].meshes[m].position);
+  const std::vector<float> normal = detail::vertex_normals(base, tri);
+  std::string attributes = "{\"POSITION\":" + std::to_string(b.floats(base, "VEC3", 3, 34962, true)) +
+                           ",\"NORMAL\":" + std::to_string(b.floats(normal, "VEC3", 3, 34962, false));
+  std::vector<float> colour0;
+  if (muscle) {
+    colour0 = colours(rec.frames[0].meshes[m]);
+    attributes += ",\"COLOR_0\":" + std::to_string(b.floats(colour0, "VEC3", 3, 34962, false));
+  }
+  attributes += "}";
+  std::string targets;
+  if (!bone && F > 1) {
+    for (std::size_t k = 1; k < F; ++k) {
+      std::vector<float> p = gather(rec.frames[k].meshes[m].position), n = detail::vertex_normals(p, tri);
+      for (std::size_t i = 0; i < p.size(); ++i) p[i] -= base[i], n[i] -= normal[i];
+      targets += std::string(targets.empty() ? "" : ",") +
+                 "{\"POSITION\":" + std::to_string(b.floats(p, "VEC3", 3, 34962, true)) +
+                 ",\"NORMAL\":" + std::to_string(b.floats(n, "VEC3", 3, 34962, false));
+      if (muscle) {
+        std::vector<float> c = colours(rec.frames[k].meshes[m]);
+        for (std::size_t i = 0; i < c.size(); ++i) c[i] -= colour0[i];
+        targets += ",\"COLOR_0\":" + std::to_string(b.floats(c, "VEC3", 3, 34962, false));
+      }
+      targets += "}";
+    }
+  }
+  const int material = bone ? 0 : muscle ? 1 : 2;
+  doc.meshes += std::string(doc.meshes.empty() ? "" : ",") + "{\"name\":" + GlbBuilder::quoted(t.name) +
+                ",\"primitives\":[{\"attributes\":" + attributes + ",\"indices\":" + std::to_string(b.indices(tri)) +
+                ",\"material\":" + std::to_string(material) + ",\"mode\":4" +
+                (targets.empty() ? std::string() : ",\"targets\":[" + targets + "]") + "}]" +
+                (targets.empty() ? std::string() : ",\"weights\":" + GlbBuilder::list(std::vector<float>(F - 1, 0.f))) +
+                "}";
+  std::string node = "{\"name\":" + GlbBuilder::quoted(t.name) + ",\"mesh\":" + std::to_string(doc.mesh_count++);
+  if (bone) {
+    const Frame& f0 = rec.frames[0];
+    node += ",\"rotation\":" + GlbBuilder::list(f0.bone_rotation[std::size_t(t.bone)]) +
+            ",\"translation\":" + GlbBuilder::list(f0.bone_translation[std::size_t(t.bone)]);
+  }
+  const int id = doc.add_node(node + "}");
+  doc.groups[bone ? 0 : muscle ? 1 : 2].push_back(id);
+  if (!targets.empty()) doc.add_channel(weights_sampler, id, "weights");
+  if (bone && F > 1) {
+    std::vector<float> r, tr;
+    for (const Frame& f : rec.frames) {
+      for (float q : f.bone_rotation[std::size_t(t.bone)]) r.push_back(q);
+      for (float x : f.bone_translation[std::size_t(t.bone)]) tr.push_back(x);
+    }
+    doc.add_channel(doc.add_sampler(time_acc, b.floats(r, "VEC4", 4, 0, false)), id, "rotation");
+    doc.add_channel(doc.add_sampler(time_acc, b.floats(tr, "VEC3", 3, 0, false)), id, "translation");
+  }
+}
+
 }  // namespace detail
 
 /// The .glb bytes of `rec`. Frames become keyframes at their times with LINEAR interpolation, so
@@ -158,23 +270,8 @@ inline std::vector<std::uint8_t> glb_bytes(const Recording& rec, const GltfOptio
   using detail::GlbBuilder;
   sinew::detail::require(!rec.frames.empty(), "glb_bytes: the recording has no frames");
   GlbBuilder b;
+  detail::GltfDocument doc;
   const std::size_t F = rec.frames.size();
-  std::string meshes, nodes, samplers, channels;
-  std::vector<int> groups[3];  // node indices of bones, muscles, skin
-  int node_count = 0, sampler_count = 0;
-  auto add_node = [&](const std::string& n) {
-    nodes += (nodes.empty() ? "" : ",") + n;
-    return node_count++;
-  };
-  auto add_sampler = [&](int input, int output) {
-    samplers += std::string(samplers.empty() ? "" : ",") + "{\"input\":" + std::to_string(input) +
-                ",\"output\":" + std::to_string(output) + ",\"interpolation\":\"LINEAR\"}";
-    return sampler_count++;
-  };
-  auto add_channel = [&](int sampler, int node, const char* path) {
-    channels += std::string(channels.empty() ? "" : ",") + "{\"sampler\":" + std::to_string(sampler) +
-                ",\"target\":{\"node\":" + std::to_string(node) + ",\"path\":\"" + path + "\"}}";
-  };
   std::vector<float> times;
   for (const Frame& f : rec.frames) times.push_back(float(f.time));
   for (std::size_t k = 1; k < F; ++k)
@@ -187,105 +284,24 @@ inline std::vector<std::uint8_t> glb_bytes(const Recording& rec, const GltfOptio
     for (std::size_t k = 1; k < F; ++k) w[k * (F - 1) + (k - 1)] = 1.0f;
     weights_acc = b.floats(w, "SCALAR", 1, 0, false);
   }
-  const int weights_sampler = F > 1 ? add_sampler(time_acc, weights_acc) : -1;
-
-  int mesh_count = 0;
-  for (std::size_t m = 0; m < rec.meshes.size(); ++m) {
-    const MeshTopology& t = rec.meshes[m];
-    // the vertices the displayed triangles use, renumbered
-    std::vector<std::int64_t> remap(std::size_t(t.points), -1);
-    std::vector<std::uint32_t> tri, used;
-    for (std::int32_t i : t.surface) {
-      auto& r = remap[std::size_t(i)];
-      if (r < 0) r = std::int64_t(used.size()), used.push_back(std::uint32_t(i));
-      tri.push_back(std::uint32_t(r));
-    }
-    if (tri.empty()) continue;
-    auto gather = [&](const std::vector<float>& all) {
-      std::vector<float> v;
-      for (std::uint32_t i : used)
-        for (int d = 0; d < 3; ++d) v.push_back(all[3 * std::size_t(i) + std::size_t(d)]);
-      return v;
-    };
-    auto colours = [&](const MeshFrame& f) {
-      std::vector<float> c;
-      for (std::uint32_t i : used) {
-        const float a = std::min(1.0f, std::max(0.0f, f.point_activation[i]));
-        for (int d = 0; d < 3; ++d)
-          c.push_back(o.muscle_rest[std::size_t(d)] +
-                      a * (o.muscle_active[std::size_t(d)] - o.muscle_rest[std::size_t(d)]));
-      }
-      return c;
-    };
-    const bool bone = t.kind == MeshKind::bone, muscle = t.kind == MeshKind::muscle;
-    // bones: their own frame, moved by the node; others: world positions, morphed
-    const std::vector<float> base = gather(bone ? t.local : rec.frames[0].meshes[m].position);
-    const std::vector<float> normal = detail::vertex_normals(base, tri);
-    std::string attributes = "{\"POSITION\":" + std::to_string(b.floats(base, "VEC3", 3, 34962, true)) +
-                             ",\"NORMAL\":" + std::to_string(b.floats(normal, "VEC3", 3, 34962, false));
-    std::vector<float> colour0;
-    if (muscle) {
-      colour0 = colours(rec.frames[0].meshes[m]);
-      attributes += ",\"COLOR_0\":" + std::to_string(b.floats(colour0, "VEC3", 3, 34962, false));
-    }
-    attributes += "}";
-    std::string targets;
-    if (!bone && F > 1) {
-      for (std::size_t k = 1; k < F; ++k) {
-        std::vector<float> p = gather(rec.frames[k].meshes[m].position), n = detail::vertex_normals(p, tri);
-        for (std::size_t i = 0; i < p.size(); ++i) p[i] -= base[i], n[i] -= normal[i];
-        targets += std::string(targets.empty() ? "" : ",") +
-                   "{\"POSITION\":" + std::to_string(b.floats(p, "VEC3", 3, 34962, true)) +
-                   ",\"NORMAL\":" + std::to_string(b.floats(n, "VEC3", 3, 34962, false));
-        if (muscle) {
-          std::vector<float> c = colours(rec.frames[k].meshes[m]);
-          for (std::size_t i = 0; i < c.size(); ++i) c[i] -= colour0[i];
-          targets += ",\"COLOR_0\":" + std::to_string(b.floats(c, "VEC3", 3, 34962, false));
-        }
-        targets += "}";
-      }
-    }
-    const int material = bone ? 0 : muscle ? 1 : 2;
-    meshes += std::string(meshes.empty() ? "" : ",") + "{\"name\":" + GlbBuilder::quoted(t.name) +
-              ",\"primitives\":[{\"attributes\":" + attributes + ",\"indices\":" + std::to_string(b.indices(tri)) +
-              ",\"material\":" + std::to_string(material) + ",\"mode\":4" +
-              (targets.empty() ? std::string() : ",\"targets\":[" + targets + "]") + "}]" +
-              (targets.empty() ? std::string() : ",\"weights\":" + GlbBuilder::list(std::vector<float>(F - 1, 0.f))) +
-              "}";
-    std::string node = "{\"name\":" + GlbBuilder::quoted(t.name) + ",\"mesh\":" + std::to_string(mesh_count++);
-    if (bone) {
-      const Frame& f0 = rec.frames[0];
-      node += ",\"rotation\":" + GlbBuilder::list(f0.bone_rotation[std::size_t(t.bone)]) +
-              ",\"translation\":" + GlbBuilder::list(f0.bone_translation[std::size_t(t.bone)]);
-    }
-    const int id = add_node(node + "}");
-    groups[bone ? 0 : muscle ? 1 : 2].push_back(id);
-    if (!targets.empty()) add_channel(weights_sampler, id, "weights");
-    if (bone && F > 1) {
-      std::vector<float> r, tr;
-      for (const Frame& f : rec.frames) {
-        for (float q : f.bone_rotation[std::size_t(t.bone)]) r.push_back(q);
-        for (float x : f.bone_translation[std::size_t(t.bone)]) tr.push_back(x);
-      }
-      add_channel(add_sampler(time_acc, b.floats(r, "VEC4", 4, 0, false)), id, "rotation");
-      add_channel(add_sampler(time_acc, b.floats(tr, "VEC3", 3, 0, false)), id, "translation");
-    }
-  }
+  const int weights_sampler = F > 1 ? doc.add_sampler(time_acc, weights_acc) : -1;
+  for (std::size_t m = 0; m < rec.meshes.size(); ++m)
+    detail::add_glb_mesh(b, doc, rec, m, o, time_acc, weights_sampler);
   // group nodes (a viewer hides a tissue group by its node), under a root that turns z up to y up
   const char* group_names[3] = {"bones", "muscles", "skin"};
   std::vector<int> root_children;
   for (int g = 0; g < 3; ++g) {
-    if (groups[g].empty()) continue;
-    root_children.push_back(add_node("{\"name\":\"" + std::string(group_names[g]) +
-                                     "\",\"children\":" + GlbBuilder::list(groups[g]) + "}"));
+    if (doc.groups[g].empty()) continue;
+    root_children.push_back(doc.add_node("{\"name\":\"" + std::string(group_names[g]) +
+                                         "\",\"children\":" + GlbBuilder::list(doc.groups[g]) + "}"));
   }
-  const int root = add_node("{\"name\":\"sinew\",\"children\":" + GlbBuilder::list(root_children) +
-                            (o.z_up ? ",\"rotation\":[-0.707106781,0,0,0.707106781]" : "") + "}");
+  const int root = doc.add_node("{\"name\":\"sinew\",\"children\":" + GlbBuilder::list(root_children) +
+                                (o.z_up ? ",\"rotation\":[-0.707106781,0,0,0.707106781]" : "") + "}");
   const auto rgba = [](const std::array<float, 4>& c) { return GlbBuilder::list(c); };
   std::string json =
       "{\"asset\":{\"version\":\"2.0\",\"generator\":\"sinew io::glb_bytes\"},\"scene\":0,"
       "\"scenes\":[{\"name\":\"sinew\",\"nodes\":[" +
-      std::to_string(root) + "]}],\"nodes\":[" + nodes + "],\"meshes\":[" + meshes +
+      std::to_string(root) + "]}],\"nodes\":[" + doc.nodes + "],\"meshes\":[" + doc.meshes +
       "],\"materials\":["
       "{\"name\":\"bone\",\"pbrMetallicRoughness\":{\"baseColorFactor\":" +
       rgba(o.bone_color) +
@@ -295,8 +311,9 @@ inline std::vector<std::uint8_t> glb_bytes(const Recording& rec, const GltfOptio
       "{\"name\":\"skin\",\"pbrMetallicRoughness\":{\"baseColorFactor\":" +
       rgba(o.skin_color) +
       ",\"metallicFactor\":0,\"roughnessFactor\":0.7},\"alphaMode\":\"BLEND\",\"doubleSided\":true}]";
-  if (!channels.empty())
-    json += ",\"animations\":[{\"name\":\"run\",\"samplers\":[" + samplers + "],\"channels\":[" + channels + "]}]";
+  if (!doc.channels.empty())
+    json +=
+        ",\"animations\":[{\"name\":\"run\",\"samplers\":[" + doc.samplers + "],\"channels\":[" + doc.channels + "]}]";
   json += "}";
   return b.glb(std::move(json));
 }
