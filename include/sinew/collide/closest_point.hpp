@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <type_traits>
 #include <vector>
@@ -105,14 +106,26 @@ struct ClosestPointProjection {
   template <class Scene>
   void begin_step(const Scene&, State<typename Scene::scalar>&) const {}
 
+  /// The rule's part of a step: muscle axes out of the bones, the distance bounds renewed where
+  /// they are old, then the fat points out of the muscles and the bones.
   template <class Scene>
   void resolve(Scene& scene, State<typename Scene::scalar>& st) const {
     using S = typename Scene::scalar;
-    using vec3 = Eigen::Matrix<S, 3, 1>;
-    const S off = S(offset);
     detail::bone_capsules(scene, st.capsules);
+    axes_out_of_bones(scene, st);
+    std::array<S, 2> drifts{};
+    const bool fresh = renew_bounds(scene, st, drifts);
+    fat_out_of_muscles_and_bones(scene, st, fresh, drifts);
+  }
+
+ private:
+  /// Muscle axis points out of the bones' capsules, each surface following its moved axis; then
+  /// every muscle surface listed into st.meshes.
+  template <class Scene>
+  void axes_out_of_bones(Scene& scene, State<typename Scene::scalar>& st) const {
+    using S = typename Scene::scalar;
+    const S off = S(offset);
     const auto& capsules = st.capsules;
-    // muscle axis points out of the bones, then the surfaces follow the moved axes
     std::size_t mesh_count = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::has_surface<std::decay_t<decltype(t)>>::value) {
@@ -127,8 +140,18 @@ struct ClosestPointProjection {
       }
     });
     st.meshes.erase(st.meshes.begin() + std::ptrdiff_t(mesh_count), st.meshes.end());
+  }
+
+  /// How far the muscles and bones moved since the fat's distance bounds were taken: the largest
+  /// move of the muscles alone and of anything into `drifts`; new bounds (returns true) where they
+  /// are bound_steps old, or the scene's sizes changed.
+  template <class Scene>
+  bool renew_bounds(Scene& scene, State<typename Scene::scalar>& st,
+                    std::array<typename Scene::scalar, 2>& drifts) const {
+    using S = typename Scene::scalar;
+    using vec3 = Eigen::Matrix<S, 3, 1>;
+    const auto& capsules = st.capsules;
     const auto& meshes = st.meshes;
-    // how far the muscles moved since the bounds were taken; new bounds when they are old
     index fat_points = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S>) {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) fat_points += x.size;
@@ -163,13 +186,26 @@ struct ClosestPointProjection {
       ++st.age;
       st.drift = drift, st.muscle_drift = muscle_drift;
     }
-    // fat points out of the muscles and the bones
+    drifts = {muscle_drift, drift};
+    return fresh;
+  }
+
+  /// The fat points out of the muscles and the bones: each point moves only itself against
+  /// read-only surfaces, so the points run in parallel under the scene's policy, with the same
+  /// result on any thread count.
+  template <class Scene>
+  void fat_out_of_muscles_and_bones(Scene& scene, State<typename Scene::scalar>& st, bool fresh,
+                                    const std::array<typename Scene::scalar, 2>& drifts) const {
+    using S = typename Scene::scalar;
+    const S off = S(offset);
+    const bool use = bound_steps > 0;
+    const index fat_points = index(st.bound.size() / 2);
+    const auto& capsules = st.capsules;
+    const auto& meshes = st.meshes;
     index first = 0;
     scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
       if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
-        // each point moves only itself against read-only surfaces: the points run in parallel
-        // under the scene's policy, with the same result on any thread count
-        const S drifts[2] = {muscle_drift, drift};
+        const S d[2] = {drifts[0], drifts[1]};
         for_each(scene.execution(), x.size,
                  detail::FatProjection<detail::MeshView<S>, detail::CapsuleView<S>, S>{
                      {meshes.data(), index(meshes.size())},
@@ -181,7 +217,7 @@ struct ClosestPointProjection {
                      use ? st.bound.data() + 2 * first : nullptr,
                      use ? points_in_blocks(st.at.data(), fat_points).sub(first, x.size) : Points<S>{},
                      use && fresh,
-                     drifts});
+                     d});
         first += x.size;
       }
     });
