@@ -93,9 +93,29 @@ struct FullCollision {
 
   template <class Scene>
   void resolve(Scene& scene, State<typename Scene::scalar>& st) const {
-    using S = typename Scene::scalar;
-    const S off = S(offset);
     detail::bone_capsules(scene, st.capsules);
+    muscles_out_and_apart(scene, st);
+    // the fat against the muscles listed now, the contacts of the last step kept where they hold
+    st.contacts.clear();
+    std::swap(st.touching_before, st.touching);
+    st.touching.clear();
+    build_hash(st.meshes, st);
+    index offset_in_start = 0;
+    scene.visit_tissues([&](auto& t, Points<typename Scene::scalar> x, Points<typename Scene::scalar> v) {
+      if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
+        fat_out_of_tissues(st, t.inverse_mass().data(), x, v, offset_in_start);
+        offset_in_start += x.size;
+      }
+    });
+  }
+
+ private:
+  /// Each muscle tissue's axes out of the bones and its muscles apart, in up to muscle_passes
+  /// rounds (the surfaces rebuilt after each that moved a point); then every muscle surface listed
+  /// into st.meshes, and the contacts counted into st.muscle_contacts.
+  template <class Scene>
+  void muscles_out_and_apart(Scene& scene, State<typename Scene::scalar>& st) const {
+    using S = typename Scene::scalar;
     const auto& capsules = st.capsules;
     std::size_t mesh_count = 0;
     st.muscle_contacts = 0;
@@ -117,61 +137,64 @@ struct FullCollision {
       }
     });
     st.meshes.erase(st.meshes.begin() + std::ptrdiff_t(mesh_count), st.meshes.end());
-    const auto& meshes = st.meshes;
-    st.contacts.clear();
-    std::swap(st.touching_before, st.touching);
-    st.touching.clear();
-    build_hash(meshes, st);
-    index offset_in_start = 0;
-    scene.visit_tissues([&](auto& t, Points<S> x, Points<S> v) {
-      if constexpr (detail::is_fat<std::decay_t<decltype(t)>>::value) {
-        const index n = x.size;
-        const bool have_start = static_cast<index>(st.fat_start.size()) >= 3 * (offset_in_start + n);
-        const S* start = st.fat_start.data() + 3 * offset_in_start;
-        const S* inv = t.inverse_mass().data();
-        for (index i = 0; i < n; ++i) {
-          if (inv[i] == 0) continue;
-          const Eigen::Matrix<S, 3, 1> p0 =
-              have_start ? Eigen::Matrix<S, 3, 1>(start[i], start[n + i], start[2 * n + i]) : x.get(i);
-          const index hit = have_start ? swept_into_meshes(meshes, st, p0, x, v, i) : -1;
-          // the swept test against the bones, then what is still inside as by the projection
-          if (have_start)
-            for (const auto& c : capsules) swept_into_capsule(c, p0, x, v, i);
-          const detail::MeshView<S>* left = detail::fat_out(meshes, capsules, off, x, v, i);
-          index owner = left != nullptr ? static_cast<index>(left - meshes.data()) : hit;
-          const auto g = static_cast<std::size_t>(offset_in_start + i);
-          const index before = g < st.touching_before.size() ? st.touching_before[g] : -1;
-          // a contact of the last step holds while the point stays near that surface
-          if (owner < 0 && before >= 0 && static_cast<std::size_t>(before) < meshes.size()) {
-            // the nearest of that muscle's triangles within contact_distance, from the hash
-            using vec3 = Eigen::Matrix<S, 3, 1>;
-            const vec3 p = x.get(i), reach = vec3::Constant(S(contact_distance));
-            S best = S(contact_distance);
-            vec3 c = p, nrm = vec3::Zero();
-            candidates(meshes, st, vec3(p - reach), vec3(p + reach),
-                       [&](std::size_t m, const std::array<index, 3>& tri) {
-                         if (static_cast<index>(m) != before) return;
-                         const vec3 a = meshes[m].vertices.get(tri[0]), b = meshes[m].vertices.get(tri[1]),
-                                    d = meshes[m].vertices.get(tri[2]);
-                         const vec3 q = geometry::closest_on_triangle<S>(p, a, b, d);
-                         if ((q - p).norm() <= best)
-                           best = (q - p).norm(), c = q, nrm = (b - a).cross(d - a).normalized();
-                       });
-            if (nrm.squaredNorm() > 0) {
-              owner = before;
-              detail::stop_inward(v, i, nrm, meshes[static_cast<std::size_t>(before)].velocity_near(c));  // resting
-            }
-          }
-          if (st.touching.size() <= g) st.touching.resize(g + 1, -1);
-          st.touching[g] = owner;
-          if (owner >= 0) st.contacts.push_back({i, owner, hit >= 0, before == owner});
-        }
-        offset_in_start += n;
-      }
-    });
   }
 
- private:
+  /// The free points of one fat tissue (inverse masses inv, its points from `first` in the rule's
+  /// numbering of fat points): the swept test from the step's start into the muscles and bones,
+  /// then the projection of what is still inside, then a resting contact of the last step kept
+  /// where the point stays near that muscle; each point's muscle recorded in st.touching, and its
+  /// contact in st.contacts.
+  template <class S>
+  void fat_out_of_tissues(State<S>& st, const S* inv, Points<S> x, Points<S> v, index first) const {
+    const S off = S(offset);
+    const auto& capsules = st.capsules;
+    const auto& meshes = st.meshes;
+    const index n = x.size;
+    const bool have_start = static_cast<index>(st.fat_start.size()) >= 3 * (first + n);
+    const S* start = st.fat_start.data() + 3 * first;
+    for (index i = 0; i < n; ++i) {
+      if (inv[i] == 0) continue;
+      const Eigen::Matrix<S, 3, 1> p0 =
+          have_start ? Eigen::Matrix<S, 3, 1>(start[i], start[n + i], start[2 * n + i]) : x.get(i);
+      const index hit = have_start ? swept_into_meshes(meshes, st, p0, x, v, i) : -1;
+      // the swept test against the bones, then what is still inside as by the projection
+      if (have_start)
+        for (const auto& c : capsules) swept_into_capsule(c, p0, x, v, i);
+      const detail::MeshView<S>* left = detail::fat_out(meshes, capsules, off, x, v, i);
+      index owner = left != nullptr ? static_cast<index>(left - meshes.data()) : hit;
+      const auto g = static_cast<std::size_t>(first + i);
+      const index before = g < st.touching_before.size() ? st.touching_before[g] : -1;
+      // a contact of the last step holds while the point stays near that surface
+      if (owner < 0 && before >= 0 && static_cast<std::size_t>(before) < meshes.size() &&
+          keep_resting_contact(st, x, v, i, before))
+        owner = before;
+      if (st.touching.size() <= g) st.touching.resize(g + 1, -1);
+      st.touching[g] = owner;
+      if (owner >= 0) st.contacts.push_back({i, owner, hit >= 0, before == owner});
+    }
+  }
+
+  /// Whether fat point i still touches muscle `before` (a triangle of it within contact_distance,
+  /// found through the hash): then its velocity into that surface is stopped (it rests on it).
+  template <class S>
+  bool keep_resting_contact(State<S>& st, Points<S> x, Points<S> v, index i, index before) const {
+    using vec3 = Eigen::Matrix<S, 3, 1>;
+    const auto& meshes = st.meshes;
+    const vec3 p = x.get(i), reach = vec3::Constant(S(contact_distance));
+    S best = S(contact_distance);
+    vec3 c = p, nrm = vec3::Zero();
+    candidates(meshes, st, vec3(p - reach), vec3(p + reach), [&](std::size_t m, const std::array<index, 3>& tri) {
+      if (static_cast<index>(m) != before) return;
+      const vec3 a = meshes[m].vertices.get(tri[0]), b = meshes[m].vertices.get(tri[1]),
+                 d = meshes[m].vertices.get(tri[2]);
+      const vec3 q = geometry::closest_on_triangle<S>(p, a, b, d);
+      if ((q - p).norm() <= best) best = (q - p).norm(), c = q, nrm = (b - a).cross(d - a).normalized();
+    });
+    if (nrm.squaredNorm() == 0) return false;
+    detail::stop_inward(v, i, nrm, meshes[static_cast<std::size_t>(before)].velocity_near(c));  // resting
+    return true;
+  }
+
   template <class S>
   static void append(std::vector<S>& out, Points<const S> p) {
     out.insert(out.end(), p.x, p.x + p.size);
