@@ -15,7 +15,11 @@ set(SINEW_TEST_SOURCES
   tissue/test_spring_muscle.cpp
   tissue/test_muscle_surface.cpp
   tissue/test_shape_matching_skin.cpp
-  collide/test_collision.cpp
+  geometry/test_closest.cpp
+  collide/test_closest_point.cpp
+  collide/test_full.cpp
+  collide/test_common.cpp
+  collide/test_spatial_hash.cpp
   io/test_io.cpp
   io/test_animation.cpp
   model/test_knee.cpp

@@ -1,5 +1,6 @@
-// Test helpers for the collision rules: a static round muscle along x, a box of fat, and the
-// muscle's prism as an analytic inside test (independent of the rules' winding numbers).
+// Test helpers for the collision rules: a static round muscle along x, a box of fat, the
+// muscle's prism as an analytic inside test (independent of the rules' winding numbers), and a
+// scene of the two.
 #pragma once
 
 #include <cmath>
@@ -73,6 +74,20 @@ inline Skeleton<double> capsule_bone(double r) {
   fixed.locked = true;
   sk.add_bone(bone, fixed);
   return sk;
+}
+
+/// A scene of a rod muscle (tissue 0) and a fat lattice (tissue 1) under collision rule Rule.
+template <class Rule>
+using RodScene = BasicScene<double, SemiImplicitEuler, Rule, Serial, SpringMuscle<double>, ShapeMatchingSkin<double>>;
+
+/// Gives every point of tissue 1 (the fat) the velocity u and restarts the energy bound.
+template <class Scene>
+void push_fat(Scene& scene, const Eigen::Vector3d& u) {
+  auto s = scene.state();
+  const index off = 3 * scene.template tissue<0>().point_count(), n = scene.template tissue<1>().point_count();
+  for (index i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) s.v[off + d * n + i] = u(d);
+  scene.reset_energy_reference();
 }
 
 }  // namespace sinew::test
