@@ -18,6 +18,7 @@ else
   fi
   rm -rf "$logs"
   mkdir -p "$logs"
+  git rev-parse --short HEAD >"$logs/commit.txt"  # the tree the harnesses were built from
   for h in "${harnesses[@]}"; do
     mkdir -p "$logs/corpus_$h"
     start=$(date +%s)
@@ -29,7 +30,7 @@ else
   done
 fi
 /usr/bin/python3 - "$logs" "${harnesses[@]}" <<'PY'
-import glob, json, os, platform, re, subprocess, sys, time
+import glob, json, os, platform, re, sys, time
 logs, harnesses = sys.argv[1], sys.argv[2:]
 ends = {}
 for line in open(os.path.join(logs, "summary.txt")):
@@ -46,7 +47,7 @@ for h in harnesses:
                  "edges_covered": int(done[-1][0]) if done else None, "corpus_units": int(done[-1][2]) if done else None,
                  "peak_rss_mb": int(stat.get("peak_rss_mb", 0)), "findings": len(crashes), "exit_code": ends[h][0]})
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.machine())
-commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+commit = open(os.path.join(logs, "commit.txt")).read().strip()
 out = {"context": {"date": time.strftime("%Y-%m-%d"), "cpu": cpu, "num_cpus": os.cpu_count(), "commit": commit,
                    "sanitizers": "fuzzer,address,undefined", "compiler": "clang++"}, "harnesses": rows}
 os.makedirs("docs/data", exist_ok=True)
