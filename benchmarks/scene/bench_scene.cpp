@@ -117,9 +117,9 @@ void BM_SkinWork(benchmark::State& state) {
   sinew::OpenMP exec;
   exec.threads = int(state.range(3));
   exec.scene_serial_below_points = 0;
-  const sinew::ShapeMatchingSkin<T> skin(spec);
+  sinew::ShapeMatchingSkin<T> skin(spec);
   const double estimate = fitted_skin_work_ns(skin, spec.iterations);
-  const OpenMPRun run = step_openmp(state, skin, exec, 0.0);
+  const OpenMPRun run = step_openmp(state, std::move(skin), exec, 0.0);
   state.counters["estimate_ns"] = estimate / run.points;
   state.counters["parallel"] = sinew::step_policy(sinew::OpenMP{0, 2}, sinew::index(run.points)).threads != 1;
 }

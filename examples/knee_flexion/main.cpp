@@ -222,7 +222,8 @@ struct Outcome {
   S max_angle = 0, worst_ratio = 1, worst_muscle = 0, max_penetration = 0;
   S peak_force[2] = {0, 0};
   sinew::index worst_inverted = 0, steps = 0;
-  S suggested_dt = 0;  ///< sinew::suggest_dt of the scene [s]
+  S suggested_dt = 0;              ///< sinew::suggest_dt of the scene [s]
+  sinew::index planned_steps = 0;  ///< the run's step count (step_counts)
   bool csv_written = false;
   Clock::time_point start{};
   double wall = -1;   ///< [s]; < 0 while running
@@ -281,6 +282,7 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   }
   args.dt = options.dt;
   const auto [steps, every] = step_counts(args, args.dt);
+  out.planned_steps = steps;
   if (args.dt > stable && !args.any_dt)
     throw sinew::InvalidInput("knee_flexion: dt " + shown(args.dt) + " s is above the stable step " + shown(stable) +
                               " s of " + args.integrator +
@@ -304,10 +306,14 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   csv << ",activation,worst_volume_ratio,mean_volume_ratio,inverted,max_penetration_m,muscle_volume_min,"
          "muscle_volume_max\n";
 
-  // the peak flexion of the steps since the last check, kept once a check has passed
+  // the peak flexion of the steps since the last check, kept once a check has passed; a step
+  // that both reports and records a frame is checked once
   S pending_angle = 0;
+  sinew::index verified_at = -1;
   auto verified = [&]() {
+    if (scene.step_count() == verified_at) return;
     scene.verify();
+    verified_at = scene.step_count();
     out.max_angle = std::max(out.max_angle, pending_angle);
   };
   std::printf("%7s %9s %9s %8s %8s %8s %8s %8s %5s %9s %8s\n", "t [s]", "knee[deg]", "tau[N m]", "BFlh[N]", "BFsh[N]",
@@ -438,8 +444,8 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
   for (sinew::index i = 0; i < model.muscles.muscle_count(); ++i)
     std::printf("%s %s %.0f g", i ? "," : "", model.muscles.muscle(i).name.c_str(), 1e3 * model.muscles.muscle(i).mass);
   std::printf("\nrun        %s, %s rule, dt %.3g s (suggest_dt %.3g s), %ld of %ld steps, %d thread%s\n",
-              a.integrator.c_str(), a.collision.c_str(), a.dt, o.suggested_dt, long(o.steps),
-              long(std::llround(a.duration / a.dt)), a.threads, a.threads > 1 ? "s" : "");
+              a.integrator.c_str(), a.collision.c_str(), a.dt, o.suggested_dt, long(o.steps), long(o.planned_steps),
+              a.threads, a.threads > 1 ? "s" : "");
   const double sim = wall - o.output;
   std::printf("speed      %.2f s wall: %.2f s stepping (%.0f steps/s, %.2f x real time), %.2f s writing frames\n", wall,
               sim, double(o.steps) / sim, double(o.steps) * a.dt / sim, o.output);
