@@ -1,5 +1,6 @@
 // ShapeMatchingSkin: a lattice at rest stays at rest, a rigid motion gives no force, a
-// stretched lattice returns to its rest shape, and 1 and 2 threads give the same bits.
+// stretched lattice returns to its rest shape, and 1 and 2 threads give the same bits; the
+// material form is the paper's for a cube and holds a thin element as its modulus says.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -482,6 +483,142 @@ TEST_CASE("ShapeMatchingSkin: bad lattices are rejected with a message that name
   SECTION("a flat element") {
     for (int l = 4; l < 8; ++l) spec.points[spec.elements[0][l]] = spec.points[spec.elements[0][l - 4]];
     CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<S>(spec), Catch::Contains("element 0 is flat"));
+  }
+}
+
+namespace {
+
+/// Accelerations of `skin` at positions q (3 n values in blocks), at rest velocities and no
+/// gravity, after `evaluations` evaluations (the first ones warm-start the rotations).
+template <class S>
+std::vector<S> accelerations_at(const sinew::ShapeMatchingSkin<S>& skin, const std::vector<S>& q,
+                                int evaluations = 30) {
+  const sinew::index n = skin.point_count();
+  std::vector<S> v(3 * n, S(0)), a(3 * n, S(0));
+  for (int k = 0; k < evaluations; ++k)
+    skin.accelerations(sinew::Serial{}, S(0), sinew::points_in_blocks<const S>(q.data(), n),
+                       sinew::points_in_blocks<const S>(v.data(), n), sinew::points_in_blocks(a.data(), n),
+                       Eigen::Matrix<S, 3, 1>::Zero());
+  return a;
+}
+
+/// The rest positions of a spec, in blocks, each moved by f(i, p).
+template <class S, class F>
+std::vector<S> moved(const sinew::SkinSpec<S>& s, const F& f) {
+  const auto n = s.points.size();
+  std::vector<S> q(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Matrix<S, 3, 1> p = f(i, s.points[i]);
+    q[i] = p.x(), q[n + i] = p.y(), q[2 * n + i] = p.z();
+  }
+  return q;
+}
+
+}  // namespace
+
+TEST_CASE("ShapeMatchingSkin: the material form of a cube is the paper's with k_e = k_h", "[tissue][skin]") {
+  // for A_qq = alpha I the energy 1/2 E V |F - R|^2 + 1/2 k_h sum |x - c - F r|^2 is
+  // 1/2 k_h sum |c + R r - x|^2 with k_h = E V / alpha: the paper's, whose one element gives
+  // each point a share of 1
+  const sinew::model::SkinMaterial<double> m{2e4, 900, 0.3};
+  sinew::SkinSpec<double> mat = sinew::model::box_lattice<double>(2, 2, 2, 0.01, m);
+  mat.grid_kernels = false;
+  const sinew::ShapeMatchingSkin<double> a(mat);
+  sinew::SkinSpec<double> paper = mat;
+  paper.modulus.clear();
+  paper.stiffness = a.spec().stiffness;
+  const sinew::ShapeMatchingSkin<double> b(paper);
+  REQUIRE(a.material());
+  REQUIRE_FALSE(b.material());
+  const std::vector<double> q = moved(mat, [](std::size_t i, const Eigen::Vector3d& p) {
+    return Eigen::Vector3d(p + 0.002 * Eigen::Vector3d(std::sin(1.0 + i), std::cos(2.0 * i), std::sin(3.0 * i)));
+  });
+  const std::vector<double> fa = accelerations_at(a, q), fb = accelerations_at(b, q);
+  double scale = 0;
+  for (double v : fb) scale = std::max(scale, std::abs(v));
+  REQUIRE(scale > 1);
+  for (std::size_t j = 0; j < fa.size(); ++j) CHECK(std::abs(fa[j] - fb[j]) < 1e-9 * scale);
+}
+
+TEST_CASE("ShapeMatchingSkin: a thin element of the material holds a strain across it as its modulus says",
+          "[tissue][skin]") {
+  // one element a x a x t, t = a / 8, squeezed by eps across its thickness: the energy
+  // 1/2 E V eps^2 puts E a^2 eps on each face (F = diag(1, 1, 1 - eps), R = I, no hourglass); the
+  // paper's form with the equivalent k_e (element_stiffness) holds it with far less
+  const double E = 1e4, a = 0.02, t = a / 8, eps = 0.01;
+  sinew::SkinSpec<double> s;
+  for (int l = 0; l < 2; ++l)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) s.points.push_back(Eigen::Vector3d(i * a, j * a, l * t));
+  s.elements.push_back({0, 1, 3, 2, 4, 5, 7, 6});
+  sinew::model::apply_material(s, sinew::model::SkinMaterial<double>{E, 900, 0.3});
+  const sinew::ShapeMatchingSkin<double> skin(s);
+  const std::vector<double> q =
+      moved(s, [&](std::size_t, const Eigen::Vector3d& p) { return Eigen::Vector3d(p.x(), p.y(), p.z() * (1 - eps)); });
+  const std::vector<double> acc = accelerations_at(skin, q);
+  double top = 0;
+  for (std::size_t i = 4; i < 8; ++i) top += s.mass[i] * acc[16 + i];
+  CHECK(top == Approx(E * a * a * eps).epsilon(1e-9));
+  // its energy: 1/2 E V eps^2
+  const sinew::index n = skin.point_count();
+  std::vector<double> v(3 * n, 0.0);
+  const double energy = skin.energy(sinew::Serial{}, sinew::points_in_blocks<const double>(q.data(), n),
+                                    sinew::points_in_blocks<const double>(v.data(), n), Eigen::Vector3d::Zero())
+                            .elastic;
+  CHECK(energy == Approx(0.5 * E * a * a * t * eps * eps).epsilon(1e-6));
+  // the paper's form, its k_e from the same modulus (element_stiffness: 3 E V / sum |r|^2, about
+  // 3 E t / 4), pulls each face's 4 corners by k_e t eps / 2: 1.5 E t^2 eps, (t / a)^2 as much
+  sinew::SkinSpec<double> paper = s;
+  paper.stiffness = {sinew::model::element_stiffness(s, 0, E, sinew::model::point_shares(s))};
+  paper.modulus.clear();
+  const std::vector<double> pa = accelerations_at(sinew::ShapeMatchingSkin<double>(paper), q);
+  double paper_top = 0;
+  for (std::size_t i = 4; i < 8; ++i) paper_top += s.mass[i] * pa[16 + i];
+  CHECK(paper_top ==
+        Approx(2 * sinew::model::element_stiffness(s, 0, E, sinew::model::point_shares(s)) * t * eps).epsilon(1e-6));
+  CHECK(paper_top < 0.05 * top);
+}
+
+TEMPLATE_TEST_CASE("ShapeMatchingSkin: a material box of cubes runs the grid kernels, of other cells the general",
+                   "[tissue][skin]", float, double) {
+  using S = TestType;
+  const sinew::model::SkinMaterial<S> m{S(1e4), S(900), S(0.3)};
+  sinew::SkinSpec<S> cubes = sinew::model::box_lattice<S>(5, 4, 3, S(0.01), m);
+  const sinew::ShapeMatchingSkin<S> grid(cubes);
+  cubes.grid_kernels = false;
+  const sinew::ShapeMatchingSkin<S> general(cubes);
+  CHECK(grid.uses_grid());
+  CHECK_FALSE(general.uses_grid());
+  const std::vector<S> q = moved(cubes, [](std::size_t i, const Eigen::Matrix<S, 3, 1>& p) {
+    return Eigen::Matrix<S, 3, 1>(p * S(1.05) + S(0.001) * Eigen::Matrix<S, 3, 1>(S(std::sin(1.0 + double(i))), 0, 0));
+  });
+  const std::vector<S> ag = accelerations_at(grid, q), an = accelerations_at(general, q);
+  S scale = 0;
+  for (S v : an) scale = std::max(scale, std::abs(v));
+  REQUIRE(scale > 0);
+  for (std::size_t j = 0; j < ag.size(); ++j) CHECK(std::abs(ag[j] - an[j]) < S(1e-4) * scale);
+  // cells twice as long in z as across: the general kernels
+  sinew::SkinSpec<S> tall = sinew::model::box_lattice<S>(3, 3, 3, S(0.01), m);
+  for (auto& p : tall.points) p.z() *= 2;
+  sinew::model::apply_material(tall, m);
+  CHECK_FALSE(sinew::ShapeMatchingSkin<S>(tall).uses_grid());
+}
+
+TEST_CASE("ShapeMatchingSkin: the material form's input is checked", "[tissue][skin][input]") {
+  sinew::SkinSpec<double> s = sinew::model::box_lattice<double>(2, 2, 2, 0.01, sinew::model::SkinMaterial<double>{});
+  SECTION("a stiffness besides the modulus") {
+    s.stiffness = {100.0};
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<double>(s), Catch::Contains("no stiffness"));
+  }
+  SECTION("a modulus that is not positive") {
+    s.modulus[0] = -1;
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<double>(s), Catch::Contains("element 0: modulus must be > 0"));
+  }
+  SECTION("one modulus short") {
+    s.modulus.clear();
+    s.modulus.resize(0);
+    s.stiffness.clear();
+    CHECK_THROWS_WITH(sinew::ShapeMatchingSkin<double>(s), Catch::Contains("one stiffness per element"));
   }
 }
 

@@ -108,6 +108,11 @@ SINEW_HD SINEW_INLINE void store_goal_acceleration(const Args& k, index i, S fx,
 /// from the element's last rotation (Mueller et al. 2016). For each slot it stores the element's
 /// pull on that point, \f$ P_{e,l} = k_e (c + R r_l) + d_e \bar v_e \f$ (\f$\bar v_e\f$ the
 /// mean velocity), so that the gather needs one value per slot (PointGoalAccel).
+/// The material form (ElementFitArgs::affine) fits R to the affine fit \f$F = A A_{qq}^{-1}\f$
+/// instead, and stores \f$ P_{e,l} = k_h (c + F r_l) - E V (F - R) A_{qq}^{-1} r_l + d_e \bar v_e \f$
+/// (k_e = k_h, its hourglass stiffness), the force of the element's energy
+/// \f$ \tfrac12 E V |F - R|^2 + \tfrac12 k_h \sum_l |x_l - c - F r_l|^2 \f$ less the gather's
+/// \f$-k_h x_l\f$ (docs/model.md, "The fat as a material").
 /// FixedIterations > 0 makes the iteration count a constant (as `iterations` must then be), which
 /// lets the compiler vectorise the loop over elements; 0 takes `iterations` at run time.
 template <class S>
@@ -136,10 +141,36 @@ struct ElementFitArgs {
   S* pull_y;
   S* pull_z;
   int iterations;
+  /// The material form (SkinSpec::modulus), or null for the paper's: per element E V [J], and the
+  /// inverse of its rest moment A_qq = sum r r^T in 6 planes of `elements` values (xx, yy, zz, xy,
+  /// xz, yz) in moment_inverse.
+  const S* affine = nullptr;
+  const S* moment_inverse = nullptr;
 };
 
-template <class S, int FixedIterations = 0>
-struct ElementFit : ElementFitArgs<S> {
+/// The inverse rest moment of element e (ElementFitArgs::moment_inverse's planes of n values) as
+/// a full row-major matrix.
+template <class S>
+SINEW_HD SINEW_INLINE void load_moment_inverse(const S* mi, index n, index e, S (&m)[9]) {
+  const S xx = mi[e], yy = mi[n + e], zz = mi[2 * n + e], xy = mi[3 * n + e], xz = mi[4 * n + e], yz = mi[5 * n + e];
+  m[0] = xx, m[1] = xy, m[2] = xz, m[3] = xy, m[4] = yy, m[5] = yz, m[6] = xz, m[7] = yz, m[8] = zz;
+}
+
+/// a <- a m for row-major 3 x 3 matrices: the affine fit F = A A_qq^{-1} from the moment A.
+template <class S>
+SINEW_HD SINEW_INLINE void right_multiply(S (&a)[9], const S (&m)[9]) {
+  S f[9];
+  SINEW_UNROLL
+  for (int r = 0; r < 3; ++r) SINEW_UNROLL
+  for (int c = 0; c < 3; ++c) f[3 * r + c] = a[3 * r] * m[c] + a[3 * r + 1] * m[3 + c] + a[3 * r + 2] * m[6 + c];
+  SINEW_UNROLL
+  for (int j = 0; j < 9; ++j) a[j] = f[j];
+}
+
+/// ElementFit and MaterialElementFit: the fit of the paper's form, or of the material form (whose
+/// args must have ElementFitArgs::affine), each its own loop so that both vectorise.
+template <class S, int FixedIterations, bool Material>
+struct ElementFitOf : ElementFitArgs<S> {
   /// A host runs the fit with subnormal numbers flushed to zero (detail::FlushSubnormals).
   static constexpr bool flush_subnormals = true;
   SINEW_HD SINEW_INLINE void operator()(index e) const {
@@ -158,6 +189,12 @@ struct ElementFit : ElementFitArgs<S> {
       const index s = l * elements + e;
       add_moment(a, px[l] - sx, py[l] - sy, pz[l] - sz, rx[s], ry[s], rz[s]);
     }
+    // the material form fits the rotation of the affine fit F = A A_qq^{-1} (a holds F from here)
+    S m[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    if constexpr (Material) {
+      load_moment_inverse(f.moment_inverse, elements, e, m);
+      right_multiply(a, m);
+    }
     // the rotation q to a positive factor; R from it and 1 / |q|^2 (as GridFit's W)
     S w = f.qw[e], qi = f.qx[e], qj = f.qy[e], qk = f.qz[e];
     const S inv = S(1) / rotation_steps_unnormalised<FixedIterations>(a, w, qi, qj, qk, f.iterations);
@@ -169,16 +206,39 @@ struct ElementFit : ElementFitArgs<S> {
     quaternion_matrix(w, qi, qj, qk, inv, R);
     const S ke = f.k[e], de = f.damping[e];
     const S bx = de * ux, by = de * uy, bz = de * uz;
-    SINEW_UNROLL
-    for (int l = 0; l < L; ++l) {
-      const index s = l * elements + e;
-      const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
-      f.pull_x[s] = ke * (sx + R[0] * r0 + R[1] * r1 + R[2] * r2) + bx;
-      f.pull_y[s] = ke * (sy + R[3] * r0 + R[4] * r1 + R[5] * r2) + by;
-      f.pull_z[s] = ke * (sz + R[6] * r0 + R[7] * r1 + R[8] * r2) + bz;
+    if constexpr (Material) {
+      // P_l = k_h (c + F r_l) - E V (F - R) A_qq^{-1} r_l + d mean velocity: with the gather's
+      // -k_h x_l the force of 1/2 E V |F - R|^2 + 1/2 k_h sum |x_l - c - F r_l|^2 (docs/model.md)
+      const S ev = f.affine[e];
+      S d[9];
+      SINEW_UNROLL
+      for (int j = 0; j < 9; ++j) d[j] = ev * (a[j] - R[j]);
+      SINEW_UNROLL
+      for (int l = 0; l < L; ++l) {
+        const index s = l * elements + e;
+        const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
+        const S b0 = m[0] * r0 + m[1] * r1 + m[2] * r2, b1 = m[3] * r0 + m[4] * r1 + m[5] * r2,
+                b2 = m[6] * r0 + m[7] * r1 + m[8] * r2;
+        f.pull_x[s] = ke * (sx + a[0] * r0 + a[1] * r1 + a[2] * r2) - (d[0] * b0 + d[1] * b1 + d[2] * b2) + bx;
+        f.pull_y[s] = ke * (sy + a[3] * r0 + a[4] * r1 + a[5] * r2) - (d[3] * b0 + d[4] * b1 + d[5] * b2) + by;
+        f.pull_z[s] = ke * (sz + a[6] * r0 + a[7] * r1 + a[8] * r2) - (d[6] * b0 + d[7] * b1 + d[8] * b2) + bz;
+      }
+    } else {
+      SINEW_UNROLL
+      for (int l = 0; l < L; ++l) {
+        const index s = l * elements + e;
+        const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
+        f.pull_x[s] = ke * (sx + R[0] * r0 + R[1] * r1 + R[2] * r2) + bx;
+        f.pull_y[s] = ke * (sy + R[3] * r0 + R[4] * r1 + R[5] * r2) + by;
+        f.pull_z[s] = ke * (sz + R[6] * r0 + R[7] * r1 + R[8] * r2) + bz;
+      }
     }
   }
 };
+template <class S, int FixedIterations = 0>
+using ElementFit = ElementFitOf<S, FixedIterations, false>;
+template <class S, int FixedIterations = 0>
+using MaterialElementFit = ElementFitOf<S, FixedIterations, true>;
 
 /// An element's shape-matching energy \f$ \tfrac12 k \sum_l s_{p_l} |c + R r_l - x_{p_l}|^2 \f$ (c the
 /// centroid of its corners, R the matrix of the rotation (w, qi, qj, qk), s_p = 1 / |E_p|): corner
@@ -225,11 +285,53 @@ struct ElementEnergyTerms {
   const S *share, *k;
   const S *qw, *qx, *qy, *qz;
   S* out;
+  /// The material form's E V and A_qq^{-1} (ElementFitArgs), or null.
+  const S* affine = nullptr;
+  const S* moment_inverse = nullptr;
   SINEW_HD SINEW_INLINE void operator()(index e) const {
     const SlotIndex<S>* v = verts;
     const index n = elements;
+    if (affine != nullptr) {
+      out[e] = material_energy(e);
+      return;
+    }
     out[e] = element_energy([&](int l) { return l * n + e; }, [&](int l) { return v[l * n + e]; }, x, y, z, rx, ry, rz,
                             share, qw[e], qx[e], qy[e], qz[e], k[e]);
+  }
+  /// \f$ \tfrac12 E V |F - R|^2 + \tfrac12 k_h \sum_l |x_l - c - F r_l|^2 \f$, F = A A_qq^{-1}.
+  SINEW_HD SINEW_INLINE S material_energy(index e) const {
+    constexpr int L = element_vertices;
+    S px[L], py[L], pz[L], sx = 0, sy = 0, sz = 0;
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index p = verts[l * elements + e];
+      px[l] = x[p], py[l] = y[p], pz[l] = z[p];
+      sx += px[l], sy += py[l], sz += pz[l];
+    }
+    sx /= S(L), sy /= S(L), sz /= S(L);
+    S a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, m[9];
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index s = l * elements + e;
+      add_moment(a, px[l] - sx, py[l] - sy, pz[l] - sz, rx[s], ry[s], rz[s]);
+    }
+    load_moment_inverse(moment_inverse, elements, e, m);
+    right_multiply(a, m);
+    S R[9];
+    quaternion_matrix(qw[e], qx[e], qy[e], qz[e], R);
+    S affine_part = 0, rest = 0;
+    SINEW_UNROLL
+    for (int j = 0; j < 9; ++j) affine_part += (a[j] - R[j]) * (a[j] - R[j]);
+    SINEW_UNROLL
+    for (int l = 0; l < L; ++l) {
+      const index s = l * elements + e;
+      const S r0 = rx[s], r1 = ry[s], r2 = rz[s];
+      const S dx = px[l] - sx - (a[0] * r0 + a[1] * r1 + a[2] * r2);
+      const S dy = py[l] - sy - (a[3] * r0 + a[4] * r1 + a[5] * r2);
+      const S dz = pz[l] - sz - (a[6] * r0 + a[7] * r1 + a[8] * r2);
+      rest += dx * dx + dy * dy + dz * dz;
+    }
+    return S(0.5) * (affine[e] * affine_part + k[e] * rest);
   }
 };
 

@@ -125,13 +125,15 @@ std::vector<S> point_shares(const SkinSpec<S>& s) {
   return share;
 }
 
-/// The stiffness k_e [N/m] of element e of modulus E [Pa] (docs/model.md, "The fat as a
-/// material"): shape matching stores 1/2 k_e sum_l s_l |R r_l - d_l|^2 for the displacements d_l of
-/// its corners from the rigid fit, which under a small symmetric strain eps is
-/// 1/2 k_e tr(eps^T eps sum_l s_l r_l r_l^T); an isotropic material of Poisson ratio 0 (shape
-/// matching penalises every symmetric strain alike) stores mu V |eps|^2 with mu = E / 2. Equal for
-/// the mean of the moment's diagonal: k_e = 3 E V / sum_l s_l |r_l|^2, r_l the corners' offsets
-/// from their centroid at rest, s_l their points' shares (point_shares), V the element's volume.
+/// The paper's stiffness k_e [N/m] that gives element e of the paper's form (SkinSpec::stiffness)
+/// the modulus E [Pa] under a uniform strain (docs/model.md, "The fat as a material"): shape
+/// matching stores 1/2 k_e sum_l s_l |R r_l - d_l|^2 for the displacements d_l of its corners from
+/// the rigid fit, which under a small symmetric strain eps is 1/2 k_e tr(eps^T eps sum_l s_l r_l
+/// r_l^T); a material of Poisson ratio 0 stores 1/2 E V |eps|^2. Equal for the mean of the moment's
+/// diagonal: k_e = 3 E V / sum_l s_l |r_l|^2, r_l the corners' offsets from their centroid at rest,
+/// s_l their points' shares (point_shares), V the element's volume. Exact for a cube only: a thin
+/// element is softer across its thickness than its material; the material form (apply_material)
+/// is not.
 template <class S>
 S element_stiffness(const SkinSpec<S>& s, index e, S modulus, const std::vector<S>& share) {
   std::array<Eigen::Matrix<S, 3, 1>, 8> c;
@@ -150,21 +152,32 @@ S element_stiffness(const SkinSpec<S>& s, index e, S modulus, const std::vector<
   return S(3) * modulus * volume / moment;
 }
 
-/// Makes the lattice of the material `m`: each element's stiffness from its modulus
-/// (`modulus_of(e)`, [Pa]: the material's, or a region's), the points' masses from the density
-/// (lump_masses) and the dampers from the damping ratio (damping_from_ratio).
+/// Makes the lattice of the material `m` in the material form (SkinSpec::modulus): each element's
+/// modulus `modulus_of(e)` [Pa] (the material's, or a region's), the points' masses from the
+/// density (lump_masses) and each damper d_e = 2 zeta sqrt(k_h m) from the damping ratio, k_h the
+/// element's hourglass stiffness (ShapeMatchingSkin::material_constants) and m its first point's
+/// mass. The stiffness stays empty: the skin derives it.
 template <class S, class ModulusOf>
 void apply_material(SkinSpec<S>& s, const SkinMaterial<S>& m, const ModulusOf& modulus_of) {
   sinew::detail::require(m.modulus > 0 && m.density > 0 && m.damping_ratio >= 0,
                          "skin '" + s.name +
                              "': the material needs a modulus > 0 Pa, a density > 0 kg/m^3 and a "
                              "damping ratio >= 0");
-  const std::vector<S> share = point_shares(s);
-  s.stiffness.clear();
-  for (index e = 0; e < static_cast<index>(s.elements.size()); ++e)
-    s.stiffness.push_back(element_stiffness(s, e, S(modulus_of(e)), share));
   lump_masses(s, m.density);
-  damping_from_ratio(s, m.damping_ratio);
+  s.stiffness.clear(), s.modulus.clear(), s.damping.clear();
+  for (index e = 0; e < static_cast<index>(s.elements.size()); ++e) {
+    const auto& el = s.elements[static_cast<std::size_t>(e)];
+    std::array<Eigen::Matrix<S, 3, 1>, 8> c;
+    for (int l = 0; l < 8; ++l) c[std::size_t(l)] = s.points[static_cast<std::size_t>(el[std::size_t(l)])];
+    const S E = S(modulus_of(e));
+    sinew::detail::require_lazy(std::isfinite(double(E)) && E > 0 && geometry::hex_volume<S>(c.data()) > 0, [&] {
+      return "skin '" + s.name + "': element " + std::to_string(e) +
+             " needs a modulus > 0 Pa and a volume > 0 at rest for its material";
+    });
+    const S kh = ShapeMatchingSkin<S>::material_constants(c.data(), E).hourglass;
+    s.modulus.push_back(E);
+    s.damping.push_back(S(2) * m.damping_ratio * std::sqrt(kh * s.mass[static_cast<std::size_t>(el[0])]));
+  }
 }
 /// The same, every element of the material's modulus.
 template <class S>

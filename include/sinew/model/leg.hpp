@@ -271,8 +271,9 @@ class MuscleReach {
 
 /// Completes a layered_lattice of fat (rings at heights ring_z [m], downwards; o.layers layers):
 /// the material of modulus o.knee_modulus for the elements within o.knee_band of the knee's height
-/// knee_z and o.modulus elsewhere (apply_material; o.knee_stiffness and o.stiffness [N/m] in their
-/// place where given), masses from o.density, dampers from o.damping_ratio, and the inner
+/// knee_z and o.modulus elsewhere (apply_material), masses from o.density, dampers from
+/// o.damping_ratio; where o.knee_stiffness or o.stiffness [N/m] is given, the paper's form instead,
+/// with those k_e and element_stiffness's from the moduli elsewhere; and the inner
 /// points of ring r attached to bone ring_bone[r], except within the knee band, where they stay
 /// free.
 template <class S>
@@ -290,11 +291,14 @@ void finish_fat(SkinSpec<S>& s, const std::vector<S>& ring_z, const std::vector<
   apply_material(s, SkinMaterial<S>{o.modulus, o.density, o.damping_ratio},
                  [&](index e) { return in_band(e) ? o.knee_modulus : o.modulus; });
   if (o.stiffness > 0 || o.knee_stiffness > 0) {
-    // the advanced per-element stiffness where given, the modulus's elsewhere
+    // the paper's form: the advanced per-element stiffness where given, the modulus's elsewhere
+    const std::vector<S> share = point_shares(s);
+    s.stiffness.clear();
     for (index e = 0; e < static_cast<index>(s.elements.size()); ++e) {
       const S k = in_band(e) ? o.knee_stiffness : o.stiffness;
-      if (k > 0) s.stiffness[std::size_t(e)] = k;
+      s.stiffness.push_back(k > 0 ? k : element_stiffness(s, e, s.modulus[std::size_t(e)], share));
     }
+    s.modulus.clear();
     damping_from_ratio(s, o.damping_ratio);
   }
   for (index r = 0; r < rings; ++r) {

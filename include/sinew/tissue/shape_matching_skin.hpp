@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include "sinew/core/arrays.hpp"
@@ -32,8 +33,14 @@ struct SkinSpec {
   std::vector<Eigen::Matrix<S, 3, 1>> points;  ///< rest positions [m]
   std::vector<std::array<index, 8>> elements;  ///< 8 point indices per element
   std::vector<S> stiffness;                    ///< k_e per element [N/m] (the paper's k)
-  std::vector<S> damping;                      ///< d_e per element [N s/m]
-  std::vector<S> mass;                         ///< per point [kg]
+  /// Optional, in place of `stiffness`: Young's modulus per element [Pa], the material form
+  /// (docs/model.md, "The fat as a material"), whose energy is the element's strain energy
+  /// 1/2 E V |F - R|^2 plus the hourglass term 1/2 k_h sum |x - c - F r|^2 (ShapeMatchingSkin::
+  /// material_constants); the skin derives each k_e = k_h (spec().stiffness holds them). With it,
+  /// `stiffness` must be empty, and each point takes the sum of its elements' forces (no share).
+  std::vector<S> modulus;
+  std::vector<S> damping;  ///< d_e per element [N s/m]
+  std::vector<S> mass;     ///< per point [kg]
   /// Optional: points fixed to bones (bone, point index); their local point is taken at the
   /// rest pose. The inner boundary of the fat is attached this way.
   std::vector<std::pair<index, index>> attached;
@@ -75,13 +82,44 @@ class ShapeMatchingSkin {
                           device_arrays = true;
   };
 
+  /// The material form's constants of an element (SkinSpec::modulus) of modulus E [Pa] with rest
+  /// corners c (ShapeMatchingSkin's corner order): E V [J], the inverse of its rest moment
+  /// A_qq = sum_l r_l r_l^T (r_l the corners' offsets from their centroid), and its hourglass
+  /// stiffness k_h = E V / lambda_min(A_qq) [N/m], the stiffness of its stiffest affine mode: for a
+  /// cube the element's energy is then the paper's shape matching with k_e = k_h, and a thin
+  /// element holds its non-affine corner modes as firmly as its thickness.
+  struct MaterialConstants {
+    S affine = 0, hourglass = 0;
+    Eigen::Matrix<S, 3, 3> moment_inverse = Eigen::Matrix<S, 3, 3>::Zero();
+  };
+  static MaterialConstants material_constants(const vec3* c, S modulus) {
+    vec3 centre = vec3::Zero();
+    for (int l = 0; l < nv; ++l) centre += c[l];
+    centre /= S(nv);
+    Eigen::Matrix<S, 3, 3> aqq = Eigen::Matrix<S, 3, 3>::Zero();
+    for (int l = 0; l < nv; ++l) aqq += (c[l] - centre) * (c[l] - centre).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<S, 3, 3>> eig;
+    eig.computeDirect(aqq, Eigen::EigenvaluesOnly);
+    MaterialConstants m;
+    m.affine = modulus * geometry::hex_volume<S>(c);
+    m.hourglass = m.affine / eig.eigenvalues()(0);
+    m.moment_inverse = aqq.inverse();
+    return m;
+  }
+
   /// Validates the lattice; throws InvalidInput naming the bad element or point.
   explicit ShapeMatchingSkin(SkinSpec<S> spec) : spec_(std::move(spec)) {
     const std::string who = "skin '" + spec_.name + "': ";
     const index np = static_cast<index>(spec_.points.size()), ne = static_cast<index>(spec_.elements.size());
     detail::require(np > 0 && ne > 0, who + "needs points and elements");
-    detail::require(static_cast<index>(spec_.stiffness.size()) == ne && static_cast<index>(spec_.damping.size()) == ne,
-                    who + "needs one stiffness and one damping per element");
+    const bool material = !spec_.modulus.empty();
+    if (material)
+      detail::require(static_cast<index>(spec_.modulus.size()) == ne && spec_.stiffness.empty(),
+                      who + "the material form needs one modulus per element and no stiffness (it derives them)");
+    else
+      detail::require(static_cast<index>(spec_.stiffness.size()) == ne,
+                      who + "needs one stiffness per element (or one modulus: the material form)");
+    detail::require(static_cast<index>(spec_.damping.size()) == ne, who + "needs one damping per element");
     detail::require(static_cast<index>(spec_.mass.size()) == np, who + "needs one mass per point");
     detail::require(spec_.iterations >= 1, who + "iterations must be >= 1");
     detail::require(spec_.grid_block_points >= 0, who + "grid_block_points must be >= 0 (0: no blocks)");
@@ -90,8 +128,10 @@ class ShapeMatchingSkin {
                            [&] { return who + "point " + std::to_string(i) + ": mass must be > 0"; });
     for (index e = 0; e < ne; ++e) {
       const auto ue = static_cast<std::size_t>(e);
-      detail::require_lazy(std::isfinite(double(spec_.stiffness[ue])) && spec_.stiffness[ue] > 0,
-                           [&] { return who + "element " + std::to_string(e) + ": stiffness must be > 0"; });
+      const std::vector<S>& k = material ? spec_.modulus : spec_.stiffness;
+      detail::require_lazy(std::isfinite(double(k[ue])) && k[ue] > 0, [&] {
+        return who + "element " + std::to_string(e) + ": " + (material ? "modulus" : "stiffness") + " must be > 0";
+      });
       detail::require_lazy(std::isfinite(double(spec_.damping[ue])) && spec_.damping[ue] >= 0,
                            [&] { return who + "element " + std::to_string(e) + ": damping must be >= 0"; });
       for (index p : spec_.elements[ue])
@@ -134,6 +174,20 @@ class ShapeMatchingSkin {
       detail::require_lazy(Aqq.determinant() > S(1e-12) * std::pow(Aqq.trace(), 3),
                            [&] { return who + "element " + std::to_string(e) + " is flat or collapsed at rest"; });
     }
+    if (material) {
+      // each element's E V, A_qq^{-1} (6 planes) and k_e = k_h
+      const auto ue = static_cast<std::size_t>(ne);
+      affine_.assign(ue, 0), moment_inverse_.assign(6 * ue, 0), spec_.stiffness.assign(ue, 0);
+      for (index e = 0; e < ne; ++e) {
+        std::array<vec3, 8> c;
+        for (int l = 0; l < nv; ++l) c[l] = spec_.points[static_cast<std::size_t>(spec_.elements[e][l])];
+        const MaterialConstants mc = material_constants(c.data(), spec_.modulus[static_cast<std::size_t>(e)]);
+        const Eigen::Matrix<S, 3, 3>& mi = mc.moment_inverse;
+        affine_[e] = mc.affine, spec_.stiffness[static_cast<std::size_t>(e)] = mc.hourglass;
+        const S planes[6] = {mi(0, 0), mi(1, 1), mi(2, 2), mi(0, 1), mi(0, 2), mi(1, 2)};
+        for (int j = 0; j < 6; ++j) moment_inverse_[static_cast<std::size_t>(j * ne + e)] = planes[j];
+      }
+    }
     // per point: the sums of its elements' stiffness and damping, and 1 / |E_i| (in slot order)
     k_sum_.assign(static_cast<std::size_t>(np), 0), d_sum_.assign(static_cast<std::size_t>(np), 0);
     share_.assign(static_cast<std::size_t>(np), 0);
@@ -142,8 +196,9 @@ class ShapeMatchingSkin {
       const auto i = static_cast<std::size_t>(verts_[k]), e = static_cast<std::size_t>(k % ne);
       k_sum_[i] += spec_.stiffness[e], d_sum_[i] += spec_.damping[e], ++count[i];
     }
+    // the paper averages a point's pulls over its elements; the material form sums its forces
     for (std::size_t i = 0; i < count.size(); ++i)
-      if (count[i] > 0) share_[i] = S(1) / S(count[i]);
+      if (count[i] > 0) share_[i] = material ? S(1) : S(1) / S(count[i]);
     const auto ue = static_cast<std::size_t>(ne);
     rest_volume_.resize(ue);
     for (index e = 0; e < ne; ++e) {
@@ -164,6 +219,8 @@ class ShapeMatchingSkin {
   index element_count() const { return static_cast<index>(spec_.elements.size()); }
   /// Whether accelerations() runs the grid kernels (a box lattice, SkinSpec::grid_kernels).
   bool uses_grid() const { return grid_cells_ > 0; }
+  /// Whether the skin is of the material form (SkinSpec::modulus).
+  bool material() const { return !spec_.modulus.empty(); }
   /// The grid kernels, the cells' edges along x, y and z (kernels::GridFitAxial, the cheaper fit).
   bool uses_axial_grid() const { return uses_grid() && grid_axial_; }
   const SkinSpec<S>& spec() const { return spec_; }
@@ -247,7 +304,10 @@ class ShapeMatchingSkin {
       return;
     }
     // the common counts as constants, so that both loops vectorise
-    fit_pass<kernels::ElementFit>(exec, element_count(), fit_kernel(arrays, x, v));
+    if (material())
+      fit_pass<kernels::MaterialElementFit>(exec, element_count(), fit_kernel(arrays, x, v));
+    else
+      fit_pass<kernels::ElementFit>(exec, element_count(), fit_kernel(arrays, x, v));
     const kernels::PointGoalAccel<S> gather = goal_kernel(arrays, x, v, a, g);
     // a box lattice's inner points are in 8 elements, a layered lattice's (one layer) in 4
     if (entries_ == 8)
@@ -259,6 +319,8 @@ class ShapeMatchingSkin {
   }
 
   /// The general kernels (not uses_grid(), whose skin keeps none of their arrays; throws InvalidInput otherwise).
+  /// A material skin's fit (material(): its args carry ElementFitArgs::affine) runs as
+  /// kernels::MaterialElementFit, the paper's as kernels::ElementFit.
   kernels::ElementFit<S> fit_kernel(Points<const S> x, Points<const S> v) const {
     return fit_kernel(HostArrays{}, x, v);
   }
@@ -274,6 +336,7 @@ class ShapeMatchingSkin {
     k.cx = arrays(cx_), k.cy = arrays(cy_), k.cz = arrays(cz_);
     k.pull_x = arrays(px_), k.pull_y = arrays(py_), k.pull_z = arrays(pz_);
     k.iterations = spec_.iterations;
+    if (material()) k.affine = arrays(affine_), k.moment_inverse = arrays(moment_inverse_);
     return k;
   }
   /// The grid kernels (uses_grid() only): the fit runs over [0, grid_fit_count()), the gather over the points.
@@ -389,7 +452,8 @@ class ShapeMatchingSkin {
   void attachment_torques(const Exec&, const Arrays&, const kernels::SkeletonModel<S>&, const Pose<S>*, Points<const S>,
                           Points<const S>, S*) const {}
 
-  /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$,
+  /// Kinetic, gravity and shape-matching energy \f$ \sum_e \tfrac12 k_e \sum_l |g_{e,l} - x_l|^2 / |E_l| \f$
+  /// (the material form's: \f$ \sum_e \tfrac12 E V_e |F_e - R_e|^2 + \tfrac12 k_h \sum_l |x_l - c - F_e r_l|^2 \f$),
   /// with each element's centroid taken at x and its rotation from the last evaluation: R is
   /// the minimiser, so a rotation one step old changes the energy only to second order. It writes
   /// the per-element terms into this skin's scratch, so two threads must not call it on one skin at
@@ -412,10 +476,23 @@ class ShapeMatchingSkin {
       n = grid_fit_count();
       for_each(exec, n, k);
     } else {
-      for_each(exec, n,
-               kernels::ElementEnergyTerms<S>{x.x, x.y, x.z, n, arrays(verts_), arrays(rx_), arrays(ry_), arrays(rz_),
-                                              arrays(share_), arrays(spec_.stiffness), arrays(qw_), arrays(qx_),
-                                              arrays(qy_), arrays(qz_), terms});
+      kernels::ElementEnergyTerms<S> k{x.x,
+                                       x.y,
+                                       x.z,
+                                       n,
+                                       arrays(verts_),
+                                       arrays(rx_),
+                                       arrays(ry_),
+                                       arrays(rz_),
+                                       arrays(share_),
+                                       arrays(spec_.stiffness),
+                                       arrays(qw_),
+                                       arrays(qx_),
+                                       arrays(qy_),
+                                       arrays(qz_),
+                                       terms};
+      if (material()) k.affine = arrays(affine_), k.moment_inverse = arrays(moment_inverse_);
+      for_each(exec, n, k);
     }
     e.elastic = reduce(exec, n, S(0), StoredTerm{terms});
     return e;
@@ -427,7 +504,8 @@ class ShapeMatchingSkin {
   template <class F>
   void visit_arrays(F&& f) const {
     for (const std::vector<S>* a : {&spec_.stiffness, &spec_.damping, &spec_.mass}) f(*a, false);
-    for (const AlignedVector<S>* a : {&rx_, &ry_, &rz_, &k_sum_, &d_sum_, &share_, &inv_mass_, &grid_k_, &grid_d_})
+    for (const AlignedVector<S>* a :
+         {&rx_, &ry_, &rz_, &k_sum_, &d_sum_, &share_, &inv_mass_, &grid_k_, &grid_d_, &affine_, &moment_inverse_})
       f(*a, false);
     f(spec_.elements, false), f(verts_, false), f(slot_, false);
     for (AlignedVector<S>* a :
@@ -560,8 +638,10 @@ class ShapeMatchingSkin {
   /// Takes the grid kernels where the lattice is model::box_lattice's: its element e is the cell
   /// (i, j, l) of e = i + (nx - 1) (j + (ny - 1) l), with the corners first + grid_offset, and every
   /// cell's rest offsets lie within rounding of the first cell's (32 machine epsilons of the
-  /// largest coordinate, the rounding of the offsets themselves). Otherwise it builds nothing and
-  /// returns false (the constructor then sets up the general kernels).
+  /// largest coordinate, the rounding of the offsets themselves). The material form takes them for
+  /// cubic cells only (A_qq a multiple of the identity), where its force is the paper's with
+  /// k_e = k_h. Otherwise it builds nothing and returns false (the constructor then sets up the
+  /// general kernels).
   bool set_up_grid() {
     const index np = point_count(), ne = element_count();
     const auto& first = spec_.elements[0];
@@ -592,6 +672,15 @@ class ShapeMatchingSkin {
       const auto k0 = static_cast<std::size_t>(l * ne);
       return vec3(rx_[k0], ry_[k0], rz_[k0]);
     };
+    if (material()) {
+      // the material form's force is the paper's, k_e = k_h, where A_qq = alpha I
+      Eigen::Matrix<S, 3, 3> aqq = Eigen::Matrix<S, 3, 3>::Zero();
+      for (int l = 0; l < nv; ++l) aqq += offset(l) * offset(l).transpose();
+      const S alpha = aqq.trace() / S(3);
+      if ((aqq - alpha * Eigen::Matrix<S, 3, 3>::Identity()).cwiseAbs().maxCoeff() >
+          S(64) * std::numeric_limits<S>::epsilon() * alpha)
+        return false;
+    }
     const int lower[3] = {7, 5, 2};
     vec3 edge[3];
     for (int a = 0; a < 3; ++a) edge[a] = offset(6) - offset(lower[a]);
@@ -625,7 +714,7 @@ class ShapeMatchingSkin {
       grid_d_[static_cast<std::size_t>(c)] = spec_.damping[static_cast<std::size_t>(e)];
     }
     // the general kernels' per-slot arrays are not kept (nor built: set_up_general)
-    for (auto* a : {&rx_, &ry_, &rz_}) AlignedVector<S>().swap(*a);
+    for (auto* a : {&rx_, &ry_, &rz_, &affine_, &moment_inverse_}) AlignedVector<S>().swap(*a);
     std::vector<kernels::SlotIndex<S>>().swap(verts_);
     return true;
   }
@@ -707,6 +796,8 @@ class ShapeMatchingSkin {
   // per slot: the pull of the last fit, with one zero slot at the end for padding
   mutable AlignedVector<S> px_, py_, pz_;
   AlignedVector<S> inv_mass_, rest_volume_;
+  // the material form (SkinSpec::modulus): per element E V and A_qq^{-1} (6 planes), else empty
+  AlignedVector<S> affine_, moment_inverse_;
   BoneAttachments<S> attached_;
   // the grid kernels' data (uses_grid() only, which leaves the general arrays above empty): per
   // padded cell k, d, the rotation (4 planes) and the goal data G and W_a (12 planes,
