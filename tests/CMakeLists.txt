@@ -259,6 +259,10 @@ if(TARGET knee_flexion)
   add_test(NAME "run contract: a run that cannot be right exits with its code and one error line"
     COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/contract
       -P ${CMAKE_CURRENT_SOURCE_DIR}/io/run_contract.cmake)
+  # the default flexion leaves the fat whole
+  add_test(NAME "knee: the default flexion leaves no fat element inverted and none below 0.3 of its volume"
+    COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/whole
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/model/knee_whole.cmake)
   # a run that goes unstable keeps the frames before the failure, and says where it stopped
   add_test(NAME "animation: an unstable run writes the frames before the failure"
     COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/unstable -DNODE=${SINEW_NODE}

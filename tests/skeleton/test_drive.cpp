@@ -1,5 +1,6 @@
 // Joint drives: a prescribed joint follows its path, and the torque that holds it is the inverse
-// dynamics of the leg, computed here by hand; an external torque balances gravity as statics says.
+// dynamics of the leg, computed here by hand; an external torque balances gravity as statics says;
+// a tube of the fat's material bent by a prescribed knee to 140 degrees does not invert.
 #include <cmath>
 #include <vector>
 
@@ -104,4 +105,58 @@ TEST_CASE("Scene::set_joint_torque: a torque that balances gravity holds the leg
   CHECK(scene.joint_angle(knee) < q0 - 1e-3);
   CHECK_THROWS_AS(scene.set_joint_torque(7, 1.0), sinew::InvalidInput);
   CHECK_THROWS_AS(scene.set_joint_torque(knee, std::nan("")), sinew::InvalidInput);
+}
+
+TEST_CASE("Scene::prescribe: a bent tube of the material does not invert up to 140 degrees, at two resolutions",
+          "[skeleton][scene][skin]") {
+  // a tube of fat, 2 to 3 cm from its axis, around a knee at the origin; its inner points ride on
+  // the thigh (the world) above and on the shank below, except within the band B of the knee. Bent
+  // uniformly over the band by theta, the inside of the bend at r_o keeps 1 - theta r_o / (2 B) of
+  // its length (docs/model.md, "Bending at the knee"): 0.59 for B = 9 cm at 140 degrees. The knee
+  // is driven to 140 degrees over 1.5 s and held; no element may invert, and none lose more than
+  // 70 % of its volume, on 16 rays and 1 cm rings or on 32 rays and 5 mm rings.
+  const S ri = 0.02, ro = 0.03, band = 0.09, half = 0.12, theta = 140 * M_PI / 180;
+  for (const int rays : {16, 32}) {
+    const S ring = rays == 16 ? 0.01 : 0.005;
+    sinew::Skeleton<S> sk;
+    sk.add_bone(sinew::BoneSpec<S>{"shank", mass, vec3(0, 0, -reach), Eigen::Matrix3d::Identity() * 0.05},
+                sinew::JointSpec<S>{"knee", 0, vec3::Zero(), vec3(-1, 0, 0)});
+    std::vector<std::vector<vec3>> inner, outer;
+    std::vector<S> z;
+    const int rings = int(std::lround(2 * half / ring)) + 1;
+    for (int r = 0; r < rings; ++r) {
+      z.push_back(half - r * ring);
+      inner.emplace_back(), outer.emplace_back();
+      for (int k = 0; k < rays; ++k) {
+        const S t = 2 * M_PI * k / rays;
+        inner.back().push_back(vec3(ri * std::cos(t), ri * std::sin(t), z.back()));
+        outer.back().push_back(vec3(ro * std::cos(t), ro * std::sin(t), z.back()));
+      }
+    }
+    sinew::SkinSpec<S> spec = sinew::model::layered_lattice<S>(inner, outer, 1);
+    sinew::model::apply_material(spec, sinew::model::SkinMaterial<S>{1e4, 900, 0.3});
+    for (int r = 0; r < rings; ++r)
+      if (std::abs(z[std::size_t(r)]) >= band)
+        for (int k = 0; k < rays; ++k) spec.attached.push_back({z[std::size_t(r)] > 0 ? 0 : 1, 2 * (r * rays + k)});
+    using Scene =
+        sinew::Scene<sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::ShapeMatchingSkin<S>>;
+    sinew::SceneOptions<S> o;
+    const Scene probe(sk, o, sinew::ShapeMatchingSkin<S>(spec));
+    o.dt = sinew::suggest_dt(probe);
+    Scene scene(sk, o, sinew::ShapeMatchingSkin<S>(spec));
+    const sinew::index knee = scene.skeleton().joint_index("knee");
+    scene.prescribe(knee, sinew::JointPath<S>({{0.0, 0.0}, {1.5, theta}}));
+    sinew::index inverted = 0;
+    S worst = 1;
+    while (scene.time() < 2.0) {
+      scene.step();
+      if (scene.step_count() % 20 != 0) continue;
+      const sinew::SkinQuality<S> q = scene.tissue<0>().quality(scene.positions<0>());
+      inverted = std::max(inverted, q.inverted), worst = std::min(worst, q.worst_volume_ratio);
+    }
+    INFO(rays << " rays: most inverted " << inverted << ", worst volume ratio " << worst);
+    CHECK(scene.joint_angle(knee) == Approx(theta).margin(1e-9));
+    CHECK(inverted == 0);
+    CHECK(worst >= 0.3);
+  }
 }

@@ -1,6 +1,6 @@
 // The knee model from a labelled slice stack, after the paper (section 2): muscle axes from the
 // regions' centres slice by slice and surfaces from their radial polygons; the fat from rays out
-// of the bone's centre, from the outermost bone or muscle border to the skin.
+// of the centre of the leg's section, from the outermost bone or muscle border to the skin.
 #pragma once
 
 #include <algorithm>
@@ -187,15 +187,16 @@ std::pair<MuscleSpec<S>, SurfaceSpec<S>> muscle_from_slices(const SliceLabels& L
   return {std::move(m), std::move(surf)};
 }
 
-/// The fat's rings in kept slice k: rays from the centre of the slice's largest bone region
-/// (fat_rays); each inner point also o.fat.muscle_clearance outside the muscle surfaces on its ray
+/// The fat's rings in kept slice k: rays from the centroid of the leg's section (fat_rays); each
+/// inner point also o.fat.muscle_clearance outside the muscle surfaces on its ray
 /// (`reach`), each outer point o.fat.min_thickness beyond it. Appends the slice's inner and outer
-/// ring, its height and the skeleton bone its inner points ride on.
+/// ring, its height, its centre and the skeleton bone its inner points ride on (the slice's largest
+/// bone region's).
 template <class S>
 void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, const MuscleReach<S>& reach,
                           const SliceModelOptions<S>& o, std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
                           std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& outer, std::vector<S>& ring_z,
-                          std::vector<index>& ring_bone) {
+                          std::vector<index>& ring_bone, std::vector<Eigen::Matrix<S, 3, 1>>& centres) {
   using vec3 = Eigen::Matrix<S, 3, 1>;
   const io::Manifest& mf = L.st.manifest;
   const StackFrame& frame = L.frame;
@@ -209,11 +210,20 @@ void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, co
         (bone < 0 || c[std::size_t(label)] > c[std::size_t(bone)]))
       bone = label;
   if (bone < 0)
-    throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's rays start at the bone's centre");
+    throw InvalidInput(frame.where(k) + ": no bone in this slice: the fat's inner points ride on its largest bone");
   const std::string who = frame.where(k) + ": fat";
-  const RadialPolygon bone_poly = radial_polygon(frame.slice(k), nx, ny, std::uint8_t(bone), 3, who + " (its bone)");
-  const std::vector<FatRay> rays = fat_rays(frame.slice(k), nx, ny, bone_poly.centre, int(R), L.solid, L.in_leg, who);
-  const vec3 c3 = frame.world<S>(bone_poly.centre, k);
+  // the rays start at the centroid of the leg's section, which moves smoothly from slice to slice
+  // (the largest bone's centre jumps where the patella is larger than the femur's section)
+  const std::uint8_t* px = frame.slice(k);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double pixels = 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      if (L.in_leg[px[std::size_t(j) * std::size_t(nx) + std::size_t(i)]])
+        centre += Eigen::Vector2d(i + 0.5, j + 0.5), ++pixels;
+  centre /= pixels;  // the slice has a bone, so pixels > 0
+  const std::vector<FatRay> rays = fat_rays(px, nx, ny, centre, int(R), L.solid, L.in_leg, who);
+  const vec3 c3 = frame.world<S>(centre, k);
   inner.emplace_back(), outer.emplace_back();
   for (index w = 0; w < R; ++w) {
     // the pixel rays turn clockwise seen from above (image y points to world -y); the lattice's
@@ -221,8 +231,8 @@ void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, co
     const int pr = int((R - w) % R);
     const double th = 2 * M_PI * pr / double(R);
     const Eigen::Vector2d d(std::cos(th), std::sin(th));
-    const vec3 a = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].inner * d, k);
-    const vec3 b = frame.world<S>(bone_poly.centre + rays[std::size_t(pr)].outer * d, k);
+    const vec3 a = frame.world<S>(centre + rays[std::size_t(pr)].inner * d, k);
+    const vec3 b = frame.world<S>(centre + rays[std::size_t(pr)].outer * d, k);
     const vec3 u = (b - c3).normalized();
     const S surf = reach(c3, std::atan2(u.y(), u.x()));
     const S ri = std::max((a - c3).norm(), surf > 0 ? surf + fo.muscle_clearance : S(0));
@@ -231,6 +241,7 @@ void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, co
     outer.back().push_back(c3 + ro * u);
   }
   ring_z.push_back(c3.z());
+  centres.push_back(c3);
   const std::string& name = mf.labels.at(bone).name;
   const auto mapped = std::find_if(o.bones.begin(), o.bones.end(), [&](const auto& p) { return p.first == name; });
   if (mapped == o.bones.end())
@@ -246,10 +257,11 @@ void fat_rings_from_slice(const SliceLabels& L, int k, const Skeleton<S>& sk, co
 /// axis runs through the regions' centres (the first and last slice, and the kept ones between),
 /// resampled to o.segments springs at equal arc length, each ring the polygons interpolated
 /// vertex by vertex; the ends attach to the bones of o.muscles at the end points; mass is the
-/// region's voxel volume times o.muscle_density. Fat: in each kept slice, rays from the centre of
-/// the largest bone region (fat_rays); each inner point lies also o.fat.muscle_clearance outside
-/// the muscle surfaces on its ray, each outer point o.fat.min_thickness beyond it; inner points
-/// ride on the slice's bone (o.bones) outside the knee band. Throws InvalidInput naming the file,
+/// region's voxel volume times o.muscle_density. Fat: in each kept slice, rays from the centroid of
+/// the leg's section (fat_rays); each inner point lies also o.fat.muscle_clearance outside the
+/// muscle surfaces on its ray, each outer point o.fat.min_thickness beyond it, and the inner surface
+/// rises by at most o.fat.inner_slope (limit_inner_slope); inner points ride on the slice's largest
+/// bone (o.bones) outside the knee band. Throws InvalidInput naming the file,
 /// slice and tissue for anything it cannot build.
 template <class S>
 KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S>& leg = {},
@@ -276,12 +288,15 @@ KneeModel<S> knee_model_from_slices(const io::SliceStack& st, const LegOptions<S
   SpringMuscle<S> muscles(std::move(specs));
   muscles.set_surfaces(std::move(surfaces));
 
-  // --- fat: rays from the bone's centre in each kept slice ---
+  // --- fat: rays from the centre of the leg's section in each kept slice ---
   const MuscleReach<S> reach(sk, muscles);
   std::vector<std::vector<vec3>> inner, outer;
   std::vector<S> ring_z;
   std::vector<index> ring_bone;
-  for (int k : labels.kept) detail::fat_rings_from_slice<S>(labels, k, sk, reach, o, inner, outer, ring_z, ring_bone);
+  std::vector<vec3> centres;
+  for (int k : labels.kept)
+    detail::fat_rings_from_slice<S>(labels, k, sk, reach, o, inner, outer, ring_z, ring_bone, centres);
+  limit_inner_slope(inner, outer, centres, o.fat.inner_slope, o.fat.min_thickness);
   SkinSpec<S> fat = layered_lattice<S>(inner, outer, o.fat.layers);
   const S knee_z = poses[std::size_t(sk.bone_index(LegNames::shank))].origin.z();
   finish_fat(fat, ring_z, ring_bone, knee_z, o.fat);

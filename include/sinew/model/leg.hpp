@@ -213,7 +213,11 @@ struct FatOptions {
   index layers = 1;                                 ///< elements through the thickness
   S thigh_inner = S(0.08), thigh_outer = S(0.095);  ///< radii around the femur [m]
   S shank_inner = S(0.05), shank_outer = S(0.062);  ///< radii around the tibia [m]
-  S knee_band = S(0.08);                            ///< inner points within this of the knee stay free [m]
+  /// Inner points within this of the knee stay free [m]. A lattice bent by theta about the knee
+  /// keeps the inside of the bend at half its length or more where the band is theta r long each
+  /// side, r the leg's radius at the knee (docs/model.md, "Bending at the knee"): 140 degrees and the
+  /// phantom's 6.4 cm give 0.16 m.
+  S knee_band = S(0.16);
   /// The fat and skin as a material (docs/model.md, "The fat as a material"): Young's modulus away
   /// from the knee and within the knee band [Pa]; each element's k_e follows from its size.
   S modulus = S(10e3);
@@ -231,7 +235,56 @@ struct FatOptions {
   /// muscle surface on their ray, and the fat keeps at least min_thickness [m].
   S muscle_clearance = S(0.003);
   S min_thickness = S(0.01);
+  /// The inner surface rises by at most this times the distance between neighbouring lattice
+  /// points (limit_inner_slope): where a muscle's edge makes the fat's thickness jump between rays,
+  /// an element's radial edges would otherwise differ several times over and its corners sit near
+  /// inversion at rest. 0: no limit.
+  S inner_slope = S(0.3);
 };
+
+/// Lifts the inner points of a fat lattice's rings (inner[r][k], ring r's centre centres[r]) along
+/// their horizontal rays so that between neighbouring points, in a ring and between rings, the
+/// inner radius rises by at most `slope` times their distance at rest: the least such lift, each
+/// point's radius the largest of its neighbours' less the slope times their distance. Points only
+/// move outwards, so that none enters a muscle it was outside of; each outer point then lies at
+/// least min_thickness beyond its inner point. slope <= 0 leaves the rings as they are.
+template <class S>
+void limit_inner_slope(std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& inner,
+                       std::vector<std::vector<Eigen::Matrix<S, 3, 1>>>& outer,
+                       const std::vector<Eigen::Matrix<S, 3, 1>>& centres, S slope, S min_thickness) {
+  using vec3 = Eigen::Matrix<S, 3, 1>;
+  if (slope <= 0 || inner.empty()) return;
+  const std::size_t R = inner.size(), K = inner[0].size();
+  auto flat = [](vec3 d) {
+    d.z() = 0;
+    return d;
+  };
+  std::vector<std::vector<S>> ri(R, std::vector<S>(K));
+  for (std::size_t r = 0; r < R; ++r)
+    for (std::size_t k = 0; k < K; ++k) ri[r][k] = flat(inner[r][k] - centres[r]).norm();
+  // the upper envelope of cones of the given slope: relax until no radius rises (at most R K sweeps)
+  for (std::size_t sweep = 0; sweep < R * K; ++sweep) {
+    bool rose = false;
+    for (std::size_t r = 0; r < R; ++r)
+      for (std::size_t k = 0; k < K; ++k) {
+        auto lift = [&](std::size_t r2, std::size_t k2) {
+          const S want = ri[r2][k2] - slope * (inner[r][k] - inner[r2][k2]).norm();
+          if (want > ri[r][k]) ri[r][k] = want, rose = true;
+        };
+        lift(r, (k + 1) % K), lift(r, (k + K - 1) % K);
+        if (r > 0) lift(r - 1, k);
+        if (r + 1 < R) lift(r + 1, k);
+      }
+    if (!rose) break;
+  }
+  for (std::size_t r = 0; r < R; ++r)
+    for (std::size_t k = 0; k < K; ++k) {
+      const vec3 u = flat(inner[r][k] - centres[r]).normalized();
+      const S ro = std::max(flat(outer[r][k] - centres[r]).norm(), ri[r][k] + min_thickness);
+      inner[r][k] = centres[r] + ri[r][k] * u;
+      outer[r][k] = centres[r] + ro * u;
+    }
+}
 
 /// Where rays leave the muscles at rest: the distance from `centre` at which the ray in the
 /// horizontal plane at angle th leaves the last muscle surface of `muscles` (0 where it meets
@@ -338,6 +391,9 @@ SkinSpec<S> leg_fat(const Skeleton<S>& sk, const FatOptions<S>& o = {}, const Sp
       outer[std::size_t(r)].push_back(vec3(ro * std::cos(th), ro * std::sin(th), z));
     }
   }
+  std::vector<vec3> centres;
+  for (index r = 0; r < rings; ++r) centres.push_back(vec3(0, 0, o.top - S(r) * o.ring_spacing));
+  limit_inner_slope(inner, outer, centres, o.inner_slope, o.min_thickness);
   SkinSpec<S> s = layered_lattice<S>(inner, outer, L);
   std::vector<S> ring_z;
   std::vector<index> ring_bone;

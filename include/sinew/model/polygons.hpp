@@ -148,13 +148,13 @@ struct FatRay {
   double outer = 0;  ///< the leg's border (skin to background)
 };
 
-/// The fat's rays in one slice, after the paper: `rays` rays from `centre` (pixel units, the
-/// bone's centre) at angles 2 pi k / rays. On each, the inner end is the crossing of a bone or
-/// muscle border (labels in `solid`) nearest the skin, that is the last one leaving them, and the
-/// outer end the border of the leg (labels in `leg`, everything but background). Throws
-/// InvalidInput naming `what` and the ray if the centre is outside the leg, the ray leaves the
-/// leg and enters it again (the leg is not star-shaped from the centre), or the ray meets no bone
-/// or muscle.
+/// The fat's rays in one slice, after the paper: `rays` rays from `centre` (pixel units; the knee
+/// model takes the centroid of the leg's section) at angles 2 pi k / rays. On each, the inner end
+/// is the crossing of a bone or muscle border (labels in `solid`) nearest the skin, that is the
+/// last one leaving them, and the outer end the border of the leg (labels in `leg`, everything but
+/// background). Throws InvalidInput naming `what` and the ray if the centre is outside the leg,
+/// the ray leaves the leg and enters it again (the leg is not star-shaped from the centre), or the
+/// ray meets no bone or muscle.
 inline std::vector<FatRay> fat_rays(const std::uint8_t* labels, int width, int height, const Eigen::Vector2d& centre,
                                     int rays, const LabelMask& solid, const LabelMask& leg, const std::string& what) {
   sinew::detail::require(rays >= 3, what + ": needs at least 3 rays");
@@ -174,7 +174,7 @@ inline std::vector<FatRay> fat_rays(const std::uint8_t* labels, int width, int h
       if (leg_now && !leg_next && r.outer < 0) r.outer = detail::bisect_exit(in_leg, centre, d, t - step, t);
       if (!leg_now && leg_next)
         throw InvalidInput(what + ": " + detail::ray_name(k, rays) +
-                           " leaves the leg and enters it again: the leg is not star-shaped from the bone's centre");
+                           " leaves the leg and enters it again: the leg is not star-shaped from the rays' centre");
       leg_now = leg_next, solid_now = solid_next;
     }
     if (r.inner < 0) throw InvalidInput(what + ": " + detail::ray_name(k, rays) + " meets no bone or muscle");
