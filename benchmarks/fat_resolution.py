@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The knee flexion at three fat resolutions, each at the example's defaults otherwise (no --dt:
-the example steps at 6e-4 s or suggest_dt where smaller): the peak flexion, the fat's elastic
-energy at the report of the largest knee angle, the most inverted elements at a report and the
-worst element volume ratio, from the example's summary. Writes docs/data/fat_resolution.json,
+the example steps at 6e-4 s or suggest_dt where smaller), under the muscles alone and with the knee
+prescribed to 140 degrees and back: the peak flexion, the fat's elastic energy at the report of the
+largest knee angle, the most inverted elements at a report and the worst element volume ratio, from
+the example's summary. Writes docs/data/fat_resolution.json,
 which benchmarks/tables.py prints (docs/benchmarks.md, "The fat at three resolutions").
 
 Usage: benchmarks/fat_resolution.py build/examples/knee_flexion [docs/data/fat_resolution.json]
@@ -16,7 +17,9 @@ import subprocess
 import sys
 import tempfile
 
-RUNS = [["--rays", "16"], ["--rays", "32", "--ring-spacing", "0.01"], ["--rays", "64", "--ring-spacing", "0.005"]]
+RESOLUTIONS = [["--rays", "16"], ["--rays", "32", "--ring-spacing", "0.01"], ["--rays", "64", "--ring-spacing", "0.005"]]
+# under the muscles alone (the defaults), then with the knee prescribed to 140 degrees and back
+RUNS = RESOLUTIONS + [r + ["--knee-path", "0:0,1.5:140,3:0"] for r in RESOLUTIONS]
 LINES = {
     "points": r"model +fat (\d+) points",
     "dt_s": r"run .*dt ([0-9.e-]+) s \(suggest_dt",
