@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -203,7 +204,7 @@ void knee_stress(bool quick) {
   for (const bool checks : {true, false}) {  // every muscle fully active from rest, at once
     const auto model = knee_model();
     sinew::SceneOptions<S> o = so;
-    o.check_interval = checks ? 10 : 0;
+    o.check_interval = checks ? 10 : std::numeric_limits<sinew::index>::max();  // off: none in the run
     Knee scene(model.skeleton, o, model.muscles, model.fat);
     auto& m = scene.tissue<0>();
     for (sinew::index i = 0; i < m.muscle_count(); ++i) m.set_activation(i, 1);
