@@ -115,7 +115,9 @@ void usage() {
       "                     knots P = \"T1:A1,T2:A2,...\" (time s, angle deg, times increasing); the\n"
       "                     muscles and the fat simulate as usual, and the CSV's\n"
       "                     knee_drive_torque_Nm is the torque the drive applies\n"
-      "  --threads N        OpenMP threads (default 1)\n"
+      "  --threads N        OpenMP threads (default 1); a scene of fewer points than\n"
+      "                     OpenMP::scene_serial_below_points (10000) steps on one\n"
+      "                     thread\n"
       "\n"
       "Output\n"
       "  --out DIR          output folder (default out/knee): knee_flexion.csv, the animation\n"
@@ -313,9 +315,9 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   options.dt = args.dt > 0 ? args.dt : default_dt;
   options.check_interval = args.check_interval;
   sinew::OpenMP exec;
+  // the scene steps on one thread below OpenMP::scene_serial_below_points points whatever the count
+  // asked for, so that a second thread never makes a small knee slower (docs/performance.md)
   exec.threads = args.threads;
-  // threads asked for: every pass in parallel (the knee has fewer points than the scene's default threshold for it)
-  if (args.threads > 1) exec.scene_serial_below_points = 0;
   std::optional<Scene> built;
   built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
   out.suggested_dt = sinew::suggest_dt(*built);
