@@ -161,8 +161,10 @@ template <class S>
 SINEW_HD SINEW_INLINE void right_multiply(S (&a)[9], const S (&m)[9]) {
   S f[9];
   SINEW_UNROLL
-  for (int r = 0; r < 3; ++r) SINEW_UNROLL
-  for (int c = 0; c < 3; ++c) f[3 * r + c] = a[3 * r] * m[c] + a[3 * r + 1] * m[3 + c] + a[3 * r + 2] * m[6 + c];
+  for (int j = 0; j < 9; ++j) {
+    const int r = j / 3, c = j % 3;
+    f[j] = a[3 * r] * m[c] + a[3 * r + 1] * m[3 + c] + a[3 * r + 2] * m[6 + c];
+  }
   SINEW_UNROLL
   for (int j = 0; j < 9; ++j) a[j] = f[j];
 }
