@@ -14,6 +14,7 @@ set(SINEW_TEST_SOURCES
   skeleton/test_skeleton.cpp
   skeleton/test_drive.cpp
   tissue/test_spring_muscle.cpp
+  tissue/test_contraction.cpp
   tissue/test_muscle_surface.cpp
   tissue/test_shape_matching_skin.cpp
   tissue/test_concept.cpp

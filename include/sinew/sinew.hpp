@@ -28,6 +28,7 @@
 #include "sinew/scene/stability.hpp"
 #include "sinew/skeleton/drive.hpp"
 #include "sinew/skeleton/skeleton.hpp"
+#include "sinew/tissue/contraction.hpp"
 #include "sinew/tissue/muscle_surface.hpp"
 #include "sinew/tissue/shape_matching_skin.hpp"
 #include "sinew/tissue/spring_muscle.hpp"

@@ -274,3 +274,123 @@ TEST_CASE("Scene: a user-written integrator plugs in", "[scene]") {
   for (int i = 0; i < 100; ++i) mine.step(), lib.step();
   CHECK(mine.joint_angle(1) == lib.joint_angle(1));
 }
+
+namespace {
+
+/// A rule that holds the chain's end at or below z: the point is put back and stopped, as a
+/// projection puts a point that a tension pulled into a bone back on its surface.
+struct Ceiling {
+  static constexpr bool active = true;
+  double z;
+  template <class Scene>
+  void resolve(Scene& scene) const {
+    scene.visit_tissues([&](auto&, sinew::Points<S> x, sinew::Points<S> v) {
+      const sinew::index end = x.size - 1;
+      if (x.z[end] > z) x.z[end] = z, v.z[end] = 0;
+    });
+  }
+};
+
+/// One spring from the world origin down to a 10 g end, with no gravity: F_max 10 N.
+sinew::MuscleSpec<S> pulled_spring() {
+  auto spec = sinew::test::hanging_chain<S>(1, 100.0, 0.01, 0.01, 0.4, 0.4, 0.0);
+  spec.max_force = 10;
+  return spec;
+}
+
+}  // namespace
+
+TEST_CASE("Scene: a held tension's work is counted from lengths, exactly, on any check interval",
+          "[scene][stability]") {
+  // the energy bound's active work of a tension t held over each step is -t (l_end - l_start),
+  // summed over the steps; a change of t at fixed length l does (t_new - t_old) l
+  for (const sinew::index interval : {1, 7}) {
+    sinew::SceneOptions<S> o;
+    o.dt = 1e-4;
+    o.gravity = {0, 0, 0};
+    o.check_interval = interval;
+    sinew::BasicScene<S, sinew::SemiImplicitEuler, sinew::NoCollision, sinew::Serial, sinew::SpringMuscle<S>> scene(
+        sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>({pulled_spring()}));
+    auto& m = scene.tissue<0>();
+    auto length = [&] { return m.length(scene.positions<0>(), 0); };
+    const S l0 = length();
+    m.set_activation(0, 1.0);
+    for (int i = 0; i < 140; ++i) scene.step();
+    const S l1 = length();
+    m.set_activation(0, 0.25);
+    for (int i = 0; i < 140; ++i) scene.step();
+    const S l2 = length();
+    scene.verify();
+    const S expected = 10 * (l0 - l1) + 2.5 * (l1 - l2);
+    INFO("interval " << interval << ": l0 " << l0 << ", l1 " << l1 << ", l2 " << l2);
+    CHECK(l1 < l0 - 1e-3);  // it moved
+    CHECK(scene.energy().active_work == Approx(expected).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("Scene: a rule that undoes what a tension pulled does no work with it: no false alarm",
+          "[scene][stability]") {
+  // each step the tension pulls the end up and the rule puts it back: the step's energy gain is
+  // the tension's work, and the rule takes both away. Counting the tension's work from the
+  // sampled power (0 at every checked state, the end being stopped) would see the rule remove
+  // energy that nothing put in, and the excess would grow by the step's gain every step.
+  sinew::SceneOptions<S> o;
+  o.dt = 1e-3;
+  o.gravity = {0, 0, 0};
+  o.check_interval = 1;
+  sinew::BasicScene<S, sinew::SemiImplicitEuler, Ceiling, sinew::Serial, sinew::SpringMuscle<S>> scene(
+      sinew::Skeleton<S>{}, o, sinew::SpringMuscle<S>({pulled_spring()}), sinew::SemiImplicitEuler{}, Ceiling{-0.4});
+  scene.tissue<0>().set_activation(0, 1.0);
+  CHECK_NOTHROW(scene.advance(5.0));  // 5000 steps of 5e-3 J each would be 25 J, 6 times the scale
+  const auto e = scene.energy();
+  const S excess = e.total() - scene.energy_reference().total() - e.active_work - scene.constraint_work();
+  CHECK(scene.positions<0>().z[1] == Approx(-0.4));
+  // the tension's work in a step, t dt^2 t / m = 1e-2 J, the step's kinetic energy half of it:
+  // the excess falls by the difference every step (the symplectic step's first-order error)
+  CHECK(excess == Approx(-5000 * (1e-2 - 5e-3 - 0.5 * 100 * 1e-6)).epsilon(1e-6));
+}
+
+namespace {
+
+/// `seconds` of the knee from the phantom's slices (fat, projection rule, dt 6e-4 s, checks
+/// every step) with each muscle's activation from `activation(flexor, t)`; throws Unstable on an
+/// instability report.
+template <class Muscles, class Activation>
+void knee_together(S seconds, const Activation& activation) {
+  using Knee = sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial, Muscles,
+                            sinew::ShapeMatchingSkin<S>>;
+  static const sinew::io::SliceStack stack = sinew::model::leg_phantom();
+  const auto model = sinew::model::knee_model_from_slices<S>(stack);
+  sinew::SceneOptions<S> o;
+  o.dt = 6e-4;
+  Knee scene(model.skeleton, o, Muscles(model.muscles), model.fat);
+  auto& m = scene.template tissue<0>();
+  const auto table = sinew::model::knee_muscle_table<S>();
+  for (sinew::index s = 0; s < sinew::index(std::llround(seconds / o.dt)); ++s) {
+    for (sinew::index i = 0; i < m.muscle_count(); ++i)
+      m.set_activation(i, activation(sinew::model::find_knee_muscle(table, m.muscle(i).name)->flexor, scene.time()));
+    scene.step();
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Scene: the six knee muscles together run without a false instability report", "[scene][stability]") {
+  // co-contraction stops nothing: the knee stands, the antagonists' tensions held against the
+  // bones by the projection rule (before the tensions' work was counted from lengths, this
+  // stopped within 1 to 3 s, "energy rose ... above the start plus the active work")
+  using Linear = sinew::SpringMuscle<S>;
+  using Hill = sinew::SpringMuscle<S, sinew::HillContraction<>>;
+  for (const S a : {0.5, 1.0}) {
+    INFO("all six at " << a);
+    CHECK_NOTHROW(knee_together<Linear>(3.0, [a](bool, S) { return a; }));
+    CHECK_NOTHROW(knee_together<Hill>(3.0, [a](bool, S) { return a; }));
+  }
+  // flexors and extensors in turn at 0.5 Hz over a 20 % base, one whole period
+  auto alternate = [](bool flexor, S t) {
+    const S s = std::sin(M_PI * t);
+    return S(0.2) + S(0.8) * std::max(flexor ? s : -s, S(0));
+  };
+  CHECK_NOTHROW(knee_together<Linear>(2.0, alternate));
+  CHECK_NOTHROW(knee_together<Hill>(2.0, alternate));
+}

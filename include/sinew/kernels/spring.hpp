@@ -153,11 +153,13 @@ struct ChainEndTorques {
 };
 
 /// Point i's kinetic and gravitational energy and, for the spring from i to i + 1, its elastic
-/// energy \f$ \tfrac12 k (l - L)^2 \f$ and the active power \f$ -a F_{\max} \dot l \f$ (a reduction's term).
+/// energy \f$ \tfrac12 k (l - L)^2 \f$, the active power \f$ -t \dot l \f$ and the active potential
+/// \f$ t_c l \f$ of the tension t_c of the step under way (a reduction's term).
 template <class S, class Energy>
 struct SpringChainEnergy {
   Points<const S> x, v;
   const S *mass, *k, *rest, *active, *damping;
+  const S* committed;  ///< the tensions of the step under way (the potential's)
   S gx, gy, gz;
   index n;
   SINEW_HD Energy operator()(index i) const {
@@ -170,9 +172,34 @@ struct SpringChainEnergy {
                                             v.x[i + 1] - vx, v.y[i + 1] - vy, v.z[i + 1] - vz);
       e.elastic = S(0.5) * k[i] * (s.length - rest[i]) * (s.length - rest[i]);
       e.active_power = -active[i] * s.rate;
+      e.active_potential = committed[i] * s.length;
     }
     return e;
   }
+};
+
+/// The work of a change of tension at fixed lengths, \f$ (t - t_c) l \f$ for the spring from i to
+/// i + 1, from the tension of the step before (t_c) to the one now (t): what the active potential
+/// jumps by (a reduction's term).
+template <class S>
+struct SpringTensionWork {
+  Points<const S> x;
+  const S *active, *committed;
+  index n;
+  SINEW_HD S operator()(index i) const {
+    if (i + 1 >= n || active[i] == committed[i]) return S(0);
+    const S dx = x.x[i + 1] - x.x[i], dy = x.y[i + 1] - x.y[i], dz = x.z[i + 1] - x.z[i];
+    using std::sqrt;
+    return (active[i] - committed[i]) * sqrt(dx * dx + dy * dy + dz * dz);
+  }
+};
+
+/// Copies n values (one thread each).
+template <class S>
+struct CopyValues {
+  const S* from;
+  S* to;
+  SINEW_HD void operator()(index i) const { to[i] = from[i]; }
 };
 
 /// The same accelerations as SpringChainAccel, a block of `block_size` interior points per

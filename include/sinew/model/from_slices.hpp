@@ -177,6 +177,7 @@ std::pair<MuscleSpec<S>, SurfaceSpec<S>> muscle_from_slices(const SliceLabels& L
   m.stiffness = km->stiffness;
   m.max_force = km->max_force;
   m.damping = spring_damping(km->stiffness, m.mass, n, o.zeta);
+  m.fibre = knee_fibre(*km);
   auto attach = [&](const char* bone, const vec3& p) {
     const index b = sk.bone_index(bone);
     const Pose<S>& pose = poses[std::size_t(b)];

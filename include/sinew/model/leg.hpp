@@ -124,6 +124,9 @@ struct KneeMuscle {
   Eigen::Matrix<S, 3, 1> insertion;
   S max_force, mass, stiffness;
   bool flexor;  ///< biceps femoris heads: the active flexors of the paper's experiment
+  /// Delp et al. (1990), Table I: optimal fibre length [m], tendon slack length [m], pennation
+  /// [deg] (HillContraction; scaled to the chain's rest length, MuscleFibre::scale_to_rest)
+  S optimal_fibre, tendon_slack, pennation_deg;
 };
 
 /// The paper's six muscles: the biceps femoris (long and short head) and the four heads of the
@@ -133,17 +136,17 @@ std::vector<KneeMuscle<S>> knee_muscle_table() {
   using v = Eigen::Matrix<S, 3, 1>;
   return {
       {"biceps_femoris_long", LegNames::pelvis, v(-0.03, -0.055, -0.06), LegNames::shank, v(0.035, -0.025, -0.045), 717,
-       S(0.11), 2000, true},
+       S(0.11), 2000, true, S(0.109), S(0.341), 0},
       {"biceps_femoris_short", LegNames::thigh, v(0.01, -0.02, -0.22), LegNames::shank, v(0.035, -0.025, -0.045), 402,
-       S(0.10), 2000, true},
+       S(0.10), 2000, true, S(0.173), S(0.100), 23},
       {"rectus_femoris", LegNames::pelvis, v(0.0, 0.04, 0.03), LegNames::patella, v(0.0, 0.06, 0.0), 779, S(0.11), 1500,
-       false},
+       false, S(0.084), S(0.346), 5},
       {"vastus_lateralis", LegNames::thigh, v(0.04, 0.01, -0.08), LegNames::patella, v(0.01, 0.06, 0.0), 1871, S(0.38),
-       1500, false},
+       1500, false, S(0.084), S(0.157), 5},
       {"vastus_medialis", LegNames::thigh, v(-0.015, 0.015, -0.12), LegNames::patella, v(-0.01, 0.06, 0.0), 1294,
-       S(0.24), 1500, false},
+       S(0.24), 1500, false, S(0.089), S(0.126), 5},
       {"vastus_intermedius", LegNames::thigh, v(0.0, 0.03, -0.12), LegNames::patella, v(0.0, 0.06, 0.0), 1365, S(0.17),
-       1500, false},
+       1500, false, S(0.087), S(0.136), 3},
   };
 }
 
@@ -153,6 +156,19 @@ const KneeMuscle<S>* find_knee_muscle(const std::vector<KneeMuscle<S>>& table, c
   for (const KneeMuscle<S>& km : table)
     if (name == km.name) return &km;
   return nullptr;
+}
+
+/// The fibres of a knee muscle, from its entry's literature values, scaled to the chain's rest
+/// length (MuscleFibre::scale_to_rest); the maximum velocity 10 optimal lengths/s (Delp 1990).
+template <class S>
+MuscleFibre<S> knee_fibre(const KneeMuscle<S>& km) {
+  MuscleFibre<S> f;
+  f.optimal_length = km.optimal_fibre;
+  f.tendon_slack = km.tendon_slack;
+  f.pennation = km.pennation_deg * S(M_PI / 180);
+  f.max_velocity = 10;
+  f.scale_to_rest = true;
+  return f;
 }
 
 /// The damper of each spring of a chain of `segments` springs (whole-muscle stiffness k_m, mass
@@ -178,6 +194,7 @@ std::vector<MuscleSpec<S>> knee_muscles(const Skeleton<S>& sk, index segments = 
     m.stiffness = km.stiffness;
     m.max_force = km.max_force;
     m.damping = spring_damping(km.stiffness, km.mass, segments, zeta);
+    m.fibre = knee_fibre(km);
     out.push_back(m);
   }
   return out;

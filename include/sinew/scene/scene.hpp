@@ -47,12 +47,14 @@ struct SceneOptions {
   S energy_tolerance = S(0.5);
 };
 
-/// Energy of the whole scene [J], and the work the contraction forces have done since the start.
+/// Energy of the whole scene [J], and the work the actuators have done since the start.
 template <class S>
 struct SceneEnergy {
   S kinetic = 0, elastic = 0, gravity = 0, limits = 0;
-  S active_work = 0;
-  S active_power = 0;  ///< the actuators' power at this state [W]
+  S active_work = 0;       ///< the actuators' work since the energy reference, at the last check [J]
+  S active_power = 0;      ///< the actuators' power at this state [W]
+  S drive_power = 0;       ///< the joint drives' and external torques' part of it [W]
+  S active_potential = 0;  ///< the tissues' contraction potential, sum_j t_j l_j (TissueEnergy) [J]
   S total() const { return kinetic + elastic + gravity + limits; }
   /// Adds a tissue's terms.
   void add(const TissueEnergy<S>& t) {
@@ -60,33 +62,38 @@ struct SceneEnergy {
     elastic += t.elastic;
     gravity += t.gravity;
     active_power += t.active_power;
+    active_potential += t.active_potential;
   }
 };
 
 namespace detail {
 
 /// The blow-up bound of docs/model.md, "Instability": the energy may rise above its start by the
-/// actuators' work (trapezoid rule over the checked steps) and the collision rule's, plus
-/// `tolerance` times the energy in play.
+/// actuators' work and the collision rule's, plus `tolerance` times the energy in play. The
+/// tissues' contraction forces, held over each step, do the work `-sum_j t_j dl_j`: the fall of
+/// their potential `sum_j t_j l_j` plus the work of each change of tension at fixed lengths
+/// (`tension_work`, counted at every step's start), exact on every step whatever the velocities.
+/// The drives' work is the trapezoid rule on their power over the checked steps.
 template <class S>
 struct EnergyBound {
   SceneEnergy<S> start;
-  S power = 0, active_work = 0, constraint_work = 0, scale = 1;
+  S drive_power = 0, drive_work = 0, tension_work = 0, active_work = 0, constraint_work = 0, scale = 1;
 
   /// Takes e as the start, with the energy scale `energy_scale`; the work done so far is reset.
   void reset(const SceneEnergy<S>& e, S energy_scale) {
     start = e;
     start.active_work = 0;
-    power = e.active_power;
-    active_work = constraint_work = 0;
+    drive_power = e.drive_power;
+    drive_work = tension_work = active_work = constraint_work = 0;
     scale = energy_scale;
   }
-  /// Adds the active work since the last check (`steps` steps of dt ago) at the energy e now, and
-  /// returns {excess, bound}: the state is unstable where excess > bound.
+  /// Adds the drives' work since the last check (`steps` steps of dt ago) at the energy e now,
+  /// and returns {excess, bound}: the state is unstable where excess > bound.
   std::pair<S, S> check(const SceneEnergy<S>& e, S dt, S steps, S tolerance) {
     using std::abs;
-    active_work += S(0.5) * (power + e.active_power) * dt * steps;
-    power = e.active_power;
+    drive_work += S(0.5) * (drive_power + e.drive_power) * dt * steps;
+    drive_power = e.drive_power;
+    active_work = drive_work + tension_work - (e.active_potential - start.active_potential);
     const S excess = (e.total() - start.total()) - active_work - constraint_work;
     // the integrator's error grows with the energy in play: the scale, plus what the
     // actuators and the collision rule have put in
@@ -94,9 +101,10 @@ struct EnergyBound {
   }
 };
 
-/// A collision rule's part of a step: resolve() moves points, and what
-/// that changes in the energy is work done on the scene, measured on the checked steps (on the
-/// others it counts towards the tolerance); returns the energy after it where the step is checked.
+/// A collision rule's part of a step: resolve() moves points, and what that changes in the energy
+/// and the contraction potential (a tension's work on a point the rule moves back is undone with
+/// it) is work done on the scene, measured on the checked steps (on the others it counts towards
+/// the tolerance); returns the energy after it where the step is checked.
 template <class S, class Energy, class Resolve>
 std::optional<SceneEnergy<S>> resolve_measured(bool checked, EnergyBound<S>& bound, const Energy& energy,
                                                const Resolve& resolve) {
@@ -104,10 +112,11 @@ std::optional<SceneEnergy<S>> resolve_measured(bool checked, EnergyBound<S>& bou
     resolve();
     return std::nullopt;
   }
-  const S before = energy().total();
+  const SceneEnergy<S> e = energy();
+  const S before = e.total() + e.active_potential;
   resolve();
   const SceneEnergy<S> after = energy();
-  bound.constraint_work += after.total() - before;
+  bound.constraint_work += after.total() + after.active_potential - before;
   return after;
 }
 
@@ -350,6 +359,7 @@ class BasicScene {
   /// Advances the scene by one step of dt. Throws Unstable if the checked state is not finite
   /// or its energy rose beyond the bound.
   void step() {
+    begin_tensions();
     if constexpr (collision_stateful) collision_.begin_step(*this, collision_state_);
     integrator_.step(*this, integrator_exec(), time_, options_.dt,
                      Workspace<S>{scratch_pointers(), Integrator::scratch_arrays, n_});
@@ -592,7 +602,10 @@ class BasicScene {
     bound_.reset(e0, compute_energy_scale(e0));
     checked_at_ = steps_;
   }
-  /// Energy the collision rule has added since the start (positive when it stretched tissue) [J].
+  /// The energy at the bound's reference: the start, or the last reset_energy_reference().
+  const SceneEnergy<S>& energy_reference() const { return bound_.start; }
+  /// Energy the collision rule has added since the start, with the contraction potential it
+  /// changed (positive when it stretched tissue) [J].
   S constraint_work() const { return bound_.constraint_work; }
 
   /// The energy scale that the blow-up bound is a fraction of [J].
@@ -818,9 +831,34 @@ class BasicScene {
     });
     // the drives' and the external torques' power
     for (std::size_t d = 0; d < drive_tau_.size(); ++d)
-      e.active_power += (drive_tau_[d] + external_tau_[d]) * joints_v()[d];
+      e.drive_power += (drive_tau_[d] + external_tau_[d]) * joints_v()[d];
+    e.active_power += e.drive_power;
     e.active_work = bound_.active_work;
     return e;
+  }
+
+  /// Each step's start: the tissues with contraction tensions set them for the step (activation
+  /// dynamics, a state-dependent contraction model) and the work of their change joins the bound.
+  void begin_tensions() {
+    for_each_tissue([&](auto& t, std::size_t i) {
+      using T = std::decay_t<decltype(t)>;
+      if constexpr (tissue_capabilities<T>::tension) {
+        if constexpr (on_device) {
+          static_assert(!T::contraction::state_dependent,
+                        "sinew::Scene: a contraction model that reads the muscle's length and speed (HillContraction) "
+                        "sets its tensions in host memory: run it under Serial or OpenMP");
+          if (t.update_tension({}, {}, options_.dt)) {
+            dev_.arrays[i].upload_parameters(t);
+            bound_.tension_work += t.commit_tension(exec_.policy, points(Exec::ptr(dev_.q), i), dev_.arrays[i]);
+          }
+        } else {
+          const S* q = q_.data();
+          const S* v = v_.data();
+          if (t.update_tension(points(q, i), points(v, i), options_.dt))
+            bound_.tension_work += t.commit_tension(host_exec(), points(q, i));
+        }
+      }
+    });
   }
 
   /// The bone poses and the tissues' derived geometry (muscle surfaces) follow the state.

@@ -22,8 +22,14 @@ struct TissueEnergy {
   S kinetic = 0, elastic = 0, gravity = 0;
   /// Rate at which contraction forces do work on the tissue (positive while it shortens).
   S active_power = 0;
+  /// The contraction forces' potential at the tensions of the step under way, `sum_j t_j l_j`
+  /// [J]: at a fixed tension t along a spring of length l, a tension does the work `-t dl`
+  /// whatever the path, so the energy bound counts it from positions, not sampled power
+  /// (docs/model.md, "Instability").
+  S active_potential = 0;
   SINEW_HD TissueEnergy operator+(const TissueEnergy& o) const {
-    return {kinetic + o.kinetic, elastic + o.elastic, gravity + o.gravity, active_power + o.active_power};
+    return {kinetic + o.kinetic, elastic + o.elastic, gravity + o.gravity, active_power + o.active_power,
+            active_potential + o.active_potential};
   }
 };
 
@@ -119,6 +125,16 @@ struct offers_after_step<
     T, std::void_t<decltype(std::declval<T&>().after_step(std::declval<const Pose<typename T::scalar>*>(),
                                                           std::declval<Points<const typename T::scalar>>()))>>
     : std::true_type {};
+template <class T, class = void>
+struct offers_tension : std::false_type {};
+template <class T>
+struct offers_tension<T,
+                      std::void_t<decltype(std::declval<T&>().update_tension(
+                                      std::declval<Points<const typename T::scalar>>(),
+                                      std::declval<Points<const typename T::scalar>>(), typename T::scalar{})),
+                                  decltype(std::declval<T&>().commit_tension(
+                                      std::declval<const Serial&>(), std::declval<Points<const typename T::scalar>>())),
+                                  decltype(T::contraction::state_dependent)>> : std::true_type {};
 /// A visitor of any vector of a tissue (visit_arrays' argument).
 struct AnyArrayVisitor {
   template <class V>
@@ -153,6 +169,7 @@ SINEW_DECLARED_CAPABILITY(fastest_mode)
 SINEW_DECLARED_CAPABILITY(energy_scale)
 SINEW_DECLARED_CAPABILITY(after_step)
 SINEW_DECLARED_CAPABILITY(device_arrays)
+SINEW_DECLARED_CAPABILITY(tension)
 #undef SINEW_DECLARED_CAPABILITY
 
 /// The older declaration of `collides`: `static constexpr bool collides_with_muscles = true`.
@@ -183,7 +200,11 @@ struct has_capabilities<T, std::void_t<typename T::capabilities>> : std::true_ty
 ///  - fastest_mode: `fastest_mode()`, its fastest mode's frequency and damping, for `suggest_dt`;
 ///  - energy_scale: `energy_scale()`, the energy its actuators can supply, for the energy bound;
 ///  - after_step: `after_step(poses, x)`, derived geometry (surfaces) after each step;
-///  - device_arrays: `visit_arrays(f)` and the kernel forms of its passes, for a memory space.
+///  - device_arrays: `visit_arrays(f)` and the kernel forms of its passes, for a memory space;
+///  - tension: contraction forces held over a step, `update_tension(x, v, dt)` at each step's
+///    start (activation dynamics, a state-dependent contraction), `commit_tension(exec, x)` for
+///    the work of their change, and `contraction::state_dependent`; its energy's
+///    `active_potential` is then the energy bound's measure of their work.
 /// A tissue declares them in one place, a nested `struct capabilities` of `static constexpr bool`
 /// members (an absent one is false), and each declared one is checked against its members. A
 /// tissue without that struct has each capability whose members it has.
@@ -208,6 +229,7 @@ struct tissue_capabilities {
   static constexpr bool energy_scale = pick<detail::declares_energy_scale, detail::offers_energy_scale<T>::value>();
   static constexpr bool after_step = pick<detail::declares_after_step, detail::offers_after_step<T>::value>();
   static constexpr bool device_arrays = pick<detail::declares_device_arrays, detail::offers_device_arrays<T>::value>();
+  static constexpr bool tension = pick<detail::declares_tension, detail::offers_tension<T>::value>();
 
   static_assert(!surface || detail::offers_surface<T>::value,
                 "sinew: the tissue declares the capability 'surface' but lacks surface() (a const MuscleSurface<S>*), "
@@ -230,6 +252,9 @@ struct tissue_capabilities {
   static_assert(!after_step || detail::offers_after_step<T>::value,
                 "sinew: the tissue declares the capability 'after_step' but lacks after_step(poses, x); see "
                 "docs/concepts/tissue.md");
+  static_assert(!tension || detail::offers_tension<T>::value,
+                "sinew: the tissue declares the capability 'tension' but lacks update_tension(x, v, dt), "
+                "commit_tension(exec, x) or contraction::state_dependent; see docs/concepts/tissue.md");
   static_assert(!device_arrays || detail::offers_device_arrays<T>::value,
                 "sinew: the tissue declares the capability 'device_arrays' but lacks visit_arrays(f); see "
                 "docs/concepts/tissue.md");

@@ -1,5 +1,6 @@
 // SpringMuscle: muscles as chains of mass points on their central axes, joined by damped springs
-// in series, with a contraction force set by an activation in [0, 1].
+// in series, with a contraction force along the chain from an activation in [0, 1], set directly
+// or driven by an excitation, through a contraction model (tissue/contraction.hpp).
 #pragma once
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "sinew/skeleton/skeleton.hpp"
 #include "sinew/tissue/attachments.hpp"
 #include "sinew/tissue/concept.hpp"
+#include "sinew/tissue/contraction.hpp"
 #include "sinew/tissue/muscle_surface.hpp"
 
 namespace sinew {
@@ -36,29 +38,35 @@ struct MuscleSpec {
   std::string name;
   Attachment<S> origin;
   Attachment<S> insertion;
-  index segments = 8;         ///< springs in series; the chain has segments + 1 points
-  S mass = 0;                 ///< total mass [kg], split equally over the points
-  std::vector<S> point_mass;  ///< optional per-point masses [kg] (segments + 1), overrides `mass`
-  S stiffness = 0;            ///< whole-muscle stiffness k_m [N/m]; each spring has k = segments k_m
-  S damping = 0;              ///< damper on each spring's length rate D [N s/m]
-  S max_force = 0;            ///< F_max [N]
-  S rest_length = 0;          ///< whole-muscle rest length [m]; 0 takes the initial length
+  index segments = 8;              ///< springs in series; the chain has segments + 1 points
+  S mass = 0;                      ///< total mass [kg], split equally over the points
+  std::vector<S> point_mass;       ///< optional per-point masses [kg] (segments + 1), overrides `mass`
+  S stiffness = 0;                 ///< whole-muscle stiffness k_m [N/m]; each spring has k = segments k_m
+  S damping = 0;                   ///< damper on each spring's length rate D [N s/m]
+  S max_force = 0;                 ///< F_max [N]
+  S rest_length = 0;               ///< whole-muscle rest length [m]; 0 takes the initial length
+  MuscleFibre<S> fibre;            ///< the fibres, for a Hill-type contraction (HillContraction)
+  ActivationDynamics<S> dynamics;  ///< how an excitation drives the activation (set_excitation)
   /// Optional initial axis in world coordinates, segments + 1 points; empty: the straight
   /// line between the attachments at the initial pose.
   std::vector<Eigen::Matrix<S, 3, 1>> path;
 };
 
-/// A set of spring-chain muscles in one structure-of-arrays lattice (a Tissue model).
-template <class S>
+/// A set of spring-chain muscles in one structure-of-arrays lattice (a Tissue model), whose
+/// contraction force comes from `Contraction` (LinearContraction, the paper's; or
+/// HillContraction<Curves>).
+template <class S, class Contraction = LinearContraction>
 class SpringMuscle {
  public:
   using scalar = S;
+  using contraction = Contraction;
   using vec3 = Eigen::Matrix<S, 3, 1>;
   /// What it offers beyond the Tissue concept (tissue_capabilities, docs/concepts/tissue.md): muscle surfaces
-  /// (with set_surfaces) that follow its axes after each step and that the recorder draws.
+  /// (with set_surfaces) that follow its axes after each step and that the recorder draws, and
+  /// contraction tensions that the scene sets and counts at each step's start.
   struct capabilities {
     static constexpr bool surface = true, recordable = true, fastest_mode = true, energy_scale = true,
-                          after_step = true, device_arrays = true;
+                          after_step = true, device_arrays = true, tension = true;
   };
 
   /// Validates every muscle; throws InvalidInput naming the muscle and the bad value.
@@ -91,6 +99,23 @@ class SpringMuscle {
       for (std::size_t i = 0; i < m.path.size(); ++i)
         detail::require_lazy(m.path[i].allFinite(),
                              [&] { return who + "path point " + std::to_string(i) + " is not finite"; });
+      const MuscleFibre<S>& fb = m.fibre;
+      detail::require(std::isfinite(double(fb.optimal_length)) && fb.optimal_length >= 0,
+                      who + "fibre.optimal_length must be >= 0 (0: from the rest length), got " +
+                          std::to_string(fb.optimal_length));
+      detail::require(std::isfinite(double(fb.tendon_slack)) && fb.tendon_slack >= 0,
+                      who + "fibre.tendon_slack must be >= 0, got " + std::to_string(fb.tendon_slack));
+      detail::require(std::isfinite(double(fb.pennation)) && fb.pennation >= 0 && fb.pennation < S(1.5707963),
+                      who + "fibre.pennation must be in [0, pi/2) rad, got " + std::to_string(fb.pennation));
+      detail::require(
+          std::isfinite(double(fb.max_velocity)) && fb.max_velocity > 0,
+          who + "fibre.max_velocity must be > 0 optimal lengths per second, got " + std::to_string(fb.max_velocity));
+      detail::require(
+          std::isfinite(double(m.dynamics.activation_time)) && m.dynamics.activation_time > 0,
+          who + "dynamics.activation_time must be > 0 s, got " + std::to_string(m.dynamics.activation_time));
+      detail::require(
+          std::isfinite(double(m.dynamics.deactivation_time)) && m.dynamics.deactivation_time > 0,
+          who + "dynamics.deactivation_time must be > 0 s, got " + std::to_string(m.dynamics.deactivation_time));
     }
     // lay the chains out one after another
     index p = 0;
@@ -105,21 +130,40 @@ class SpringMuscle {
     rest_eff_.assign(ns, S(0));
     damping_.assign(ns, S(0));
     active_.assign(ns, S(0));
+    committed_.assign(ns, S(0));
     inv_mass_.assign(np, S(0));
     mass_.assign(np, S(0));
     activation_.assign(specs_.size(), S(0));
+    excitation_.assign(specs_.size(), S(0));
+    driven_.assign(specs_.size(), 0);
+    tension_.assign(specs_.size(), S(0));
+    state_.assign(specs_.size(), {S(0), S(0)});
+    fibre_.clear();
+    for (const MuscleSpec<S>& m : specs_) fibre_.push_back(m.fibre);
   }
+
+  /// The same muscles under another contraction model (their specs and surfaces; before
+  /// initial_state).
+  template <class Other>
+  explicit SpringMuscle(const SpringMuscle<S, Other>& other) : SpringMuscle(other.specs()) {
+    if (!other.surface_specs().empty()) set_surfaces(other.surface_specs());
+  }
+  const std::vector<MuscleSpec<S>>& specs() const { return specs_; }
+  const std::vector<SurfaceSpec<S>>& surface_specs() const { return surface_specs_; }
 
   index point_count() const { return n_; }
   index muscle_count() const { return static_cast<index>(specs_.size()); }
   const MuscleSpec<S>& muscle(index m) const { return specs_[static_cast<std::size_t>(m)]; }
   /// First point of muscle m; its points are [first, first + segments].
   index first_point(index m) const { return first_[static_cast<std::size_t>(m)]; }
-  /// Muscle index by name; throws InvalidInput if there is none.
+  /// Muscle index by name; throws InvalidInput naming the muscles there are if there is none.
   index muscle_index(const std::string& name) const {
-    for (index m = 0; m < muscle_count(); ++m)
+    std::string names;
+    for (index m = 0; m < muscle_count(); ++m) {
       if (muscle(m).name == name) return m;
-    throw InvalidInput("sinew: no muscle named '" + name + "'");
+      names += (m ? ", '" : "'") + muscle(m).name + "'";
+    }
+    throw InvalidInput("sinew: no muscle named '" + name + "'; the muscles are " + names);
   }
 
   /// Where each muscle's points lie, for surfaces and collision rules.
@@ -160,18 +204,78 @@ class SpringMuscle {
     if (surface_) surface_->update(x, poses, m);
   }
 
-  /// Sets the activation of muscle m; a must lie in [0, 1].
+  /// Sets the activation of muscle m; a must lie in [0, 1]. The activation then stays there
+  /// (an excitation set before no longer drives it).
   void set_activation(index m, S a) {
     // a controller calls this every step: the messages are built only on failure
-    detail::require_lazy(m >= 0 && m < muscle_count(),
-                         [&] { return "set_activation: no muscle " + std::to_string(m); });
+    require_muscle(m, "set_activation");
     detail::require_lazy(a >= 0 && a <= 1, [&] {
       return "muscle '" + muscle(m).name + "': activation must be in [0, 1], got " + std::to_string(a);
     });
     activation_[static_cast<std::size_t>(m)] = a;
+    driven_[static_cast<std::size_t>(m)] = 0;
     update_springs(m);
   }
   S activation(index m) const { return activation_[static_cast<std::size_t>(m)]; }
+  /// Sets the excitation u in [0, 1] of muscle m: from the next step its activation follows u
+  /// through the muscle's ActivationDynamics (until set_activation sets it directly).
+  void set_excitation(index m, S u) {
+    require_muscle(m, "set_excitation");
+    detail::require_lazy(u >= 0 && u <= 1, [&] {
+      return "muscle '" + muscle(m).name + "': excitation must be in [0, 1], got " + std::to_string(u);
+    });
+    excitation_[static_cast<std::size_t>(m)] = u;
+    driven_[static_cast<std::size_t>(m)] = 1;
+  }
+  /// The excitation of muscle m (its activation where set_activation set it directly).
+  S excitation(index m) const {
+    const auto i = static_cast<std::size_t>(m);
+    return driven_[i] ? excitation_[i] : activation_[i];
+  }
+  /// Whether muscle m's activation follows an excitation (set_excitation) rather than being set.
+  bool excited(index m) const { return driven_[static_cast<std::size_t>(m)] != 0; }
+  /// The tension the contraction model adds along muscle m's chain now [N] (a F_max for
+  /// LinearContraction).
+  S contraction_tension(index m) const { return tension_[static_cast<std::size_t>(m)]; }
+
+  /// The start of a step of dt on the state (x, v), in host memory (the scene calls it): each
+  /// excited muscle's activation takes its step, and a state-dependent contraction model (Hill)
+  /// sets each tension from the muscle's length and speed now, held over the step. Returns
+  /// whether a tension differs from the one of the step before (commit_tension then counts it).
+  /// A scene in a memory space passes empty views: there, only a contraction that reads no
+  /// state runs.
+  bool update_tension(Points<const S> x, Points<const S> v, S dt) {
+    for (index m = 0; m < muscle_count(); ++m) {
+      const auto i = static_cast<std::size_t>(m);
+      bool changed = false;
+      if (driven_[i]) {
+        const S a = muscle(m).dynamics.step(activation_[i], excitation_[i], dt);
+        changed = a != activation_[i];
+        activation_[i] = a;
+      }
+      if constexpr (Contraction::state_dependent) {
+        state_[i] = {length(x, m), end_rate(x, v, m)};
+        changed = true;
+      }
+      if (changed) update_springs(m);
+    }
+    return tension_pending_;
+  }
+  /// Makes the tensions now those of the step under way and returns the work of their change,
+  /// sum_j (t_j - t_j,before) l_j at the lengths of x [J] (a jump of the active potential at
+  /// fixed positions: the actuators' work, docs/model.md, "Instability"), in passes under exec
+  /// over this tissue's arrays where `arrays` has them.
+  template <class Exec, class Arrays = HostArrays>
+  S commit_tension(const Exec& exec, Points<const S> x, const Arrays& arrays = {}) {
+    require_memory<Exec, Arrays>();
+    if (!tension_pending_) return S(0);
+    const S work = reduce(exec, n_, S(0), kernels::SpringTensionWork<S>{x, arrays(active_), arrays(committed_), n_});
+    if constexpr (runs_on_device_v<Exec>)
+      for_each(exec, index(committed_.size()), kernels::CopyValues<S>{arrays(active_), arrays(committed_)});
+    committed_ = active_;
+    tension_pending_ = false;
+    return work;
+  }
 
   /// Checks the attachments against the skeleton.
   void bind(const Skeleton<S>& sk) {
@@ -231,6 +335,22 @@ class SpringMuscle {
         inv_mass_[static_cast<std::size_t>(f + i)] = attached ? S(0) : S(1) / pm;
         mass_[static_cast<std::size_t>(f + i)] = attached ? S(0) : pm;
       }
+      MuscleFibre<S>& fb = fibre_[static_cast<std::size_t>(m)];
+      fb = spec.fibre;
+      if (fb.scale_to_rest && fb.optimal_length > 0) {
+        const S scale = rest / (fb.tendon_slack + fb.optimal_length * std::cos(fb.pennation));
+        fb.optimal_length *= scale;
+        fb.tendon_slack *= scale;
+        fb.scale_to_rest = false;
+      }
+      if (fb.optimal_length == 0) {
+        // fibres at their optimal length at the rest length: (L_o cos alpha)^2 + h^2 = (L - L_ts)^2 + h^2
+        const S along = rest - fb.tendon_slack;
+        detail::require(along > 0, "muscle '" + spec.name + "': fibre.tendon_slack " + std::to_string(fb.tendon_slack) +
+                                       " m leaves no fibre in the rest length " + std::to_string(rest) + " m");
+        fb.optimal_length = along / std::cos(fb.pennation);
+      }
+      state_[static_cast<std::size_t>(m)] = {length, S(0)};
       update_springs(m);
     }
     if (!surface_specs_.empty()) {
@@ -319,7 +439,7 @@ class SpringMuscle {
     return reduce(
         exec, n_, TissueEnergy<S>{},
         kernels::SpringChainEnergy<S, TissueEnergy<S>>{x, v, arrays(mass_), arrays(k_), arrays(rest_), arrays(active_),
-                                                       arrays(damping_), g(0), g(1), g(2), n_});
+                                                       arrays(damping_), arrays(committed_), g(0), g(1), g(2), n_});
   }
 
   /// Calls f(vector, written) for every array that a kernel of this tissue reads, `written` where
@@ -328,6 +448,7 @@ class SpringMuscle {
   template <class F>
   void visit_arrays(F&& f) const {
     for (const std::vector<S>* a : {&k_, &rest_, &rest_eff_, &damping_, &active_, &inv_mass_, &mass_}) f(*a, false);
+    f(committed_, true);  // commit_tension's copy writes it
     f(torque_ends_, false);
     ends_.visit_arrays(f);
     if (surface_) surface_->visit_arrays(f);
@@ -358,6 +479,36 @@ class SpringMuscle {
     for (index i = f; i < f + muscle(m).segments; ++i) l += (x.get(i + 1) - x.get(i)).norm();
     return l;
   }
+  /// Rate of that length [m/s], sum_j u_j . (v_{j+1} - v_j).
+  S length_rate(Points<const S> x, Points<const S> v, index m) const {
+    S r = 0;
+    const index f = first_point(m);
+    for (index i = f; i < f + muscle(m).segments; ++i) {
+      const vec3 d = x.get(i + 1) - x.get(i);
+      const S l = d.norm();
+      if (l > 0) r += d.dot(v.get(i + 1) - v.get(i)) / l;
+    }
+    return r;
+  }
+  /// The rate at which muscle m's ends lengthen its chain [m/s], u_last . v_insertion -
+  /// u_first . v_origin: the path's rate from the motion of the bones it is attached to, the
+  /// chain's interior held still (the fibre velocity of a state-dependent contraction model;
+  /// docs/model.md, "Contraction").
+  S end_rate(Points<const S> x, Points<const S> v, index m) const {
+    const index f = first_point(m), l = f + muscle(m).segments;
+    const vec3 a = x.get(f + 1) - x.get(f), b = x.get(l) - x.get(l - 1);
+    const S na = a.norm(), nb = b.norm();
+    return (nb > 0 ? b.dot(v.get(l)) / nb : S(0)) - (na > 0 ? a.dot(v.get(f)) / na : S(0));
+  }
+  /// The tension muscle m's contraction model would set at activation a, at the length and
+  /// speed of the last update_tension (a state-dependent model's tension is linear in a, so two
+  /// calls give it whole: a controller's capacity).
+  S tension_at(index m, S a) const {
+    const auto u = static_cast<std::size_t>(m);
+    return Contraction::tension(fibre_[u], muscle(m).max_force, a, state_[u].first, state_[u].second);
+  }
+  /// Muscle m's fibres, with the optimal length resolved (after initial_state).
+  const MuscleFibre<S>& fibre(index m) const { return fibre_[static_cast<std::size_t>(m)]; }
   /// Tension of muscle m at its insertion [N] (positive pulls the ends together).
   S tension(Points<const S> x, Points<const S> v, index m) const {
     const index j = first_point(m) + muscle(m).segments - 1;
@@ -401,6 +552,13 @@ class SpringMuscle {
         "with HostArrays; pass a mirror of them in device memory (DeviceArrays, or a Scene in a memory space)");
   }
 
+  void require_muscle(index m, const char* who) const {
+    detail::require_lazy(m >= 0 && m < muscle_count(), [&] {
+      return std::string(who) + ": no muscle " + std::to_string(m) + " (there are " + std::to_string(muscle_count()) +
+             ")";
+    });
+  }
+
   vec3 end_position(const Attachment<S>& at, const Pose<S>* poses, const vec3& fallback) const {
     return at.bone >= 0 ? poses[at.bone].point(at.local) : fallback;
   }
@@ -412,12 +570,17 @@ class SpringMuscle {
     return kernels::spring_tension(s, k_[u], rest_eff_[u], damping_[u]);
   }
 
-  /// Folds the contraction force a F_max into each spring of muscle m: L_eff = L - a F_max / k.
+  /// Folds the contraction model's tension t into each spring of muscle m: L_eff = L - t / k.
+  /// A state-dependent model reads the length and rate of the last update_tension (the rest
+  /// length and 0 before the first).
   void update_springs(index m) {
     const MuscleSpec<S>& spec = muscle(m);
-    const S t = activation(m) * spec.max_force;
+    const auto u = static_cast<std::size_t>(m);
+    const S t = Contraction::tension(fibre_[u], spec.max_force, activation(m), state_[u].first, state_[u].second);
+    tension_[u] = t;
     for (index i = 0; i < spec.segments; ++i) {
       const auto j = static_cast<std::size_t>(first_point(m) + i);
+      if (committed_[j] != t) tension_pending_ = true;
       active_[j] = t;
       rest_eff_[j] = k_[j] > 0 ? rest_[j] - t / k_[j] : rest_[j];
     }
@@ -430,9 +593,14 @@ class SpringMuscle {
   bool bound_ = false;
   // per spring (n - 1): stiffness, rest length, rest length less contraction, damper, active tension
   std::vector<S> k_, rest_, rest_eff_, damping_, active_;
+  std::vector<S> committed_;      ///< per spring: the tension of the step under way (the active potential's)
+  bool tension_pending_ = false;  ///< a tension differs from committed_
   // per point: inverse mass (0 when attached) and mass (0 when attached)
   std::vector<S> inv_mass_, mass_;
-  std::vector<S> activation_;
+  std::vector<S> activation_, excitation_, tension_;
+  std::vector<unsigned char> driven_;   ///< per muscle: the activation follows the excitation
+  std::vector<MuscleFibre<S>> fibre_;   ///< per muscle, the optimal length resolved
+  std::vector<std::pair<S, S>> state_;  ///< per muscle: length and rate at the last update_tension
   // attached ends on moving bones, in muscle order (origin, then insertion)
   std::vector<kernels::ChainEnd> torque_ends_;
   std::vector<SurfaceSpec<S>> surface_specs_;
