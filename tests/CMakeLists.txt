@@ -32,7 +32,8 @@ set(SINEW_TEST_SOURCES
   model/test_slices_model.cpp
   scene/test_allocation.cpp
   scene/test_scene.cpp
-  scene/test_stability.cpp)
+  scene/test_stability.cpp
+  control/test_tracking.cpp)
 foreach(src IN LISTS SINEW_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})

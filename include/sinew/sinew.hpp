@@ -4,6 +4,7 @@
 #include "sinew/collide/closest_point.hpp"
 #include "sinew/collide/full.hpp"
 #include "sinew/collide/none.hpp"
+#include "sinew/control/tracking.hpp"
 #include "sinew/core/config.hpp"
 #include "sinew/core/error.hpp"
 #include "sinew/core/view.hpp"

@@ -394,3 +394,20 @@ TEST_CASE("Scene: the six knee muscles together run without a false instability 
   CHECK_NOTHROW(knee_together<Linear>(2.0, alternate));
   CHECK_NOTHROW(knee_together<Hill>(2.0, alternate));
 }
+
+TEST_CASE("Scene: torque_for gives the torque whose step has the acceleration asked for", "[scene][drive]") {
+  // semi-implicit Euler's step changes the rate by dt times the acceleration at the state: with
+  // torque_for(j, alpha) applied as an external torque, that acceleration is alpha
+  auto scene = knee_scene<sinew::SemiImplicitEuler>();
+  const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
+  scene.tissue<0>().set_activation(0, 0.5);
+  for (int i = 0; i < 200; ++i) scene.step();  // moving, the muscles pulling
+  for (const S alpha : {-20.0, 0.0, 35.0}) {
+    const S before = scene.joint_velocity(knee);
+    scene.set_joint_torque(knee, scene.torque_for(knee, alpha));
+    scene.step();
+    CHECK((scene.joint_velocity(knee) - before) / scene.options().dt == Approx(alpha).margin(1e-6));
+  }
+  CHECK_THROWS_WITH(scene.torque_for(knee, NAN), Catch::Contains("torque_for: the acceleration must be finite"));
+  CHECK_THROWS_WITH(scene.torque_for(99, 0.0), Catch::Contains("torque_for: no joint 99"));
+}

@@ -436,6 +436,29 @@ class BasicScene {
     const index d = driven_dof(j, "drive_torque");
     return drive_tau_[std::size_t(d)] / skeleton_.joint_ratio(j);
   }
+  /// The torque [N m] about joint j that it needs now, beyond the tissues' torques, for the
+  /// angular acceleration `acceleration` [rad/s^2], the other joints moving freely: the inverse
+  /// dynamics of its row, what set_joint_torque would apply for it (the external torques now are
+  /// left out; those of other joints count). Throws InvalidInput for a joint out of range or
+  /// fixed, or a non-finite acceleration.
+  S torque_for(index j, S acceleration) const {
+    static_assert(!on_device, "sinew::Scene::torque_for: joint drives run in host memory (Serial, OpenMP)");
+    const index d = driven_dof(j, "torque_for");
+    detail::require_lazy(std::isfinite(double(acceleration)), [&] {
+      return "torque_for: the acceleration must be finite, got " + std::to_string(double(acceleration));
+    });
+    const std::vector<Pose<S>> p = poses();
+    std::vector<S> tau = muscle_torques(), a(tau.size(), S(0)), drive(tau.size(), S(0));
+    for (std::size_t k = 0; k < tau.size(); ++k)
+      if (k != std::size_t(d)) tau[k] += external_tau_[k];
+    std::vector<unsigned char> held(prescribed_);  // prescribed joints move along their paths: 0 between knots
+    held[std::size_t(d)] = 1;
+    const S r = skeleton_.joint_ratio(j);
+    a[std::size_t(d)] = acceleration / r;
+    skeleton_.accelerations_prescribed(p.data(), joints_q(), joints_v(), options_.gravity, tau.data(), held.data(),
+                                       a.data(), drive.data());
+    return drive[std::size_t(d)] / r;
+  }
   /// Whether joint j is prescribed.
   bool prescribed(index j) const { return prescribed_[std::size_t(driven_dof(j, "prescribed"))] != 0; }
 

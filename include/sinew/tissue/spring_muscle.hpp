@@ -507,6 +507,21 @@ class SpringMuscle {
     const auto u = static_cast<std::size_t>(m);
     return Contraction::tension(fibre_[u], muscle(m).max_force, a, state_[u].first, state_[u].second);
   }
+  /// The torque about each dof of `sk` per newton of muscle m's tension, at the poses and
+  /// positions x (after bind): its moment arms [m], the sum over its ends on moving bones of
+  /// J^T u, u the unit vector from the end along its spring.
+  std::vector<S> moment_arms(const Skeleton<S>& sk, const Pose<S>* poses, Points<const S> x, index m) const {
+    std::vector<S> arm(static_cast<std::size_t>(sk.dof_count()), S(0));
+    const index f = first_point(m), l = f + muscle(m).segments;
+    for (const kernels::ChainEnd& e : torque_ends_) {
+      if (e.point != f && e.point != l) continue;
+      const vec3 d = x.get(e.spring + 1) - x.get(e.spring);
+      const S n = d.norm();
+      if (n == 0) continue;
+      sk.add_point_force(poses, e.bone, x.get(e.point), vec3((e.sign > 0 ? S(1) : S(-1)) * d / n), arm.data());
+    }
+    return arm;
+  }
   /// Muscle m's fibres, with the optimal length resolved (after initial_state).
   const MuscleFibre<S>& fibre(index m) const { return fibre_[static_cast<std::size_t>(m)]; }
   /// Tension of muscle m at its insertion [N] (positive pulls the ends together).
