@@ -151,3 +151,32 @@ TEST_CASE("SpringMuscle: bad input is rejected with a message that names it", "[
                       Catch::Contains("attached to bone 4") && Catch::Contains("bones 0..0"));
   }
 }
+
+TEST_CASE("SpringMuscle: an end attached near its bone's capsule bounds the axis' clearance", "[tissue]") {
+  using S = double;
+  // a root bone with a capsule of radius 1 cm along z; a muscle of section radius 2 cm whose
+  // origin lies 5 mm outside it, another whose ends are far from it
+  sinew::BoneSpec<S> root{"femur"};
+  root.capsule_a = {0, 0, 0};
+  root.capsule_b = {0, 0, -0.4};
+  root.capsule_radius = 0.01;
+  sinew::Skeleton<S> sk(root);
+  auto muscle = [](const char* name, S x) {
+    sinew::MuscleSpec<S> m;
+    m.name = name;
+    m.origin = {0, {x, 0, -0.1}};
+    m.segments = 2;
+    m.mass = 0.1;
+    m.stiffness = 1e3;
+    m.path = {{x, 0, -0.1}, {x, 0, -0.2}, {x, 0, -0.3}};
+    return m;
+  };
+  sinew::SpringMuscle<S> m({muscle("on the bone", 0.015), muscle("apart", 0.08)});
+  sinew::SurfaceSpec<S> round;
+  round.radius_a = round.radius_b = 0.02;
+  m.set_surfaces({round, round});
+  CHECK(m.rest_radius(0) == Approx(0.02));  // before bind: the section's radius
+  m.bind(sk);
+  CHECK(m.rest_radius(0) == Approx(0.005));  // the origin's gap to the capsule
+  CHECK(m.rest_radius(1) == Approx(0.02));   // 7 cm away: the section's radius
+}

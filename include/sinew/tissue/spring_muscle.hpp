@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -181,15 +182,19 @@ class SpringMuscle {
                     "SpringMuscle::set_surfaces: one SurfaceSpec per muscle needed");
     surface_specs_ = std::move(specs);
   }
-  /// Largest distance of muscle m's rest cross-section from its axis [m] (0 without surfaces):
-  /// the clearance its axis keeps from bones.
+  /// The clearance muscle m's axis keeps from bones [m] (0 without surfaces): the largest
+  /// distance of its rest cross-section from its axis, but no more than the gap between an end
+  /// attached to a bone with a capsule and that capsule (after bind: a muscle that arises on its
+  /// bone lies on it).
   S rest_radius(index m) const {
     if (surface_specs_.empty()) return S(0);
-    if (surface_) return rest_radius_[static_cast<std::size_t>(m)];
+    const S allowed =
+        end_allowance_.empty() ? std::numeric_limits<S>::infinity() : end_allowance_[static_cast<std::size_t>(m)];
+    if (surface_) return std::min(rest_radius_[static_cast<std::size_t>(m)], allowed);
     const SurfaceSpec<S>& sp = surface_specs_[static_cast<std::size_t>(m)];
     detail::require(sp.rest_rings.empty(),
                     "muscle '" + muscle(m).name + "': rest_radius of world rest rings needs the surface built (bind)");
-    return section_radius(sp);
+    return std::min(section_radius(sp), allowed);
   }
 
   /// The muscles' surfaces, if set_surfaces was called (else nullptr).
@@ -298,6 +303,21 @@ class SpringMuscle {
       if (spec.insertion.bone >= 0)
         ends_.add(first_point(m) + spec.segments, spec.insertion.bone, spec.insertion.local);
     }
+    // an end attached nearer its bone's capsule than the section's radius: the axis may come
+    // as near the capsules as that end is (a muscle lies on the bone it arises from)
+    end_allowance_.assign(specs_.size(), std::numeric_limits<S>::infinity());
+    for (index m = 0; m < muscle_count(); ++m)
+      for (const Attachment<S>* at : {&muscle(m).origin, &muscle(m).insertion}) {
+        if (at->bone < 0) continue;
+        const BoneSpec<S>& b = sk.bone(at->bone);
+        if (b.capsule_radius <= 0) continue;
+        const vec3 ab = b.capsule_b - b.capsule_a;
+        const S len2 = ab.squaredNorm();
+        const S u = len2 > 0 ? std::clamp((at->local - b.capsule_a).dot(ab) / len2, S(0), S(1)) : S(0);
+        const S gap = (at->local - (b.capsule_a + u * ab)).norm() - b.capsule_radius;
+        end_allowance_[static_cast<std::size_t>(m)] =
+            std::min(end_allowance_[static_cast<std::size_t>(m)], std::max(gap, S(0)));
+      }
     bound_ = true;
   }
 
@@ -620,6 +640,9 @@ class SpringMuscle {
   std::vector<kernels::ChainEnd> torque_ends_;
   std::vector<SurfaceSpec<S>> surface_specs_;
   std::vector<S> rest_radius_;  ///< per muscle, from the built surface
+  /// per muscle: the least gap between an attached end and its bone's capsule (bind), which
+  /// bounds the clearance rest_radius gives
+  std::vector<S> end_allowance_;
 
   /// Largest distance of a spec's sections from the axis (the ellipse's larger half-axis).
   static S section_radius(const SurfaceSpec<S>& sp) {
