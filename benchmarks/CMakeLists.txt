@@ -38,6 +38,26 @@ else()
   message(STATUS "sinew: Bullet not found; bench_bullet is not built (apt install libbullet-dev)")
 endif()
 
+# a peer for the Hill muscle: the same one-hinge knee under MuJoCo's muscle actuators and under
+# HillContraction<MuJoCoCurves>, only where Debian's libmujoco-dev is installed (scripts/setup.sh
+# --test and --bench install it); its check runs as a test
+# (the header and library alone: Debian 12's mujocoConfig.cmake names /usr/include/libqhull_r, which
+# only libqhull-dev provides, and CMake refuses the imported target without it)
+find_path(SINEW_MUJOCO_INCLUDE mujoco/mujoco.h)
+find_library(SINEW_MUJOCO_LIBRARY mujoco)
+if(SINEW_MUJOCO_INCLUDE AND SINEW_MUJOCO_LIBRARY)
+  add_executable(mujoco_knee peer/mujoco_knee.cpp)
+  target_include_directories(mujoco_knee SYSTEM PRIVATE ${SINEW_MUJOCO_INCLUDE})
+  target_link_libraries(mujoco_knee PRIVATE sinew::sinew sinew_warnings ${SINEW_MUJOCO_LIBRARY})
+  target_compile_options(mujoco_knee PRIVATE -O2)
+  if(SINEW_BUILD_TESTS)
+    add_test(NAME "peer: the knee under sinew's Hill muscle keeps within 0.5 degrees of MuJoCo's over 1 s"
+      COMMAND mujoco_knee --check 0.5)
+  endif()
+else()
+  message(STATUS "sinew: MuJoCo not found; mujoco_knee is not built (apt install libmujoco-dev)")
+endif()
+
 # the kernels on a GPU (benchmarks/cuda), where nvcc is found; it runs only where a GPU is
 if(SINEW_CUDA)
   add_executable(bench_cuda cuda/bench_cuda.cu)

@@ -6,19 +6,20 @@
 #   scripts/setup.sh --test   and what the tests and scripts/figures.sh need: clang-format,
 #                             clang and libomp-dev (the Clang compile test, ThreadSanitizer with
 #                             Archer), libclang-rt-dev (libFuzzer and the sanitizers' runtimes),
-#                             python3-meshio, python3-matplotlib, chromium
+#                             libmujoco-dev (the Hill muscle's peer check), python3-meshio,
+#                             python3-matplotlib, chromium
 #   scripts/setup.sh --bench  and what benchmarks/ needs beyond the build: libbullet-dev (the
-#                             peer in bench_bullet), valgrind (callgrind_precision.sh),
-#                             python3-matplotlib and python3-meshio (the plots)
+#                             peer in bench_bullet), libmujoco-dev (mujoco_knee), valgrind
+#                             (callgrind_precision.sh), python3-matplotlib and python3-meshio (the plots)
 set -euo pipefail
 
 pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev libpng-dev)
 test=0
 if [ "${1:-}" = "--test" ]; then
   test=1
-  pkgs+=(clang-format clang libomp-dev libclang-rt-dev python3-meshio python3-matplotlib chromium)
+  pkgs+=(clang-format clang libomp-dev libclang-rt-dev libmujoco-dev python3-meshio python3-matplotlib chromium)
 elif [ "${1:-}" = "--bench" ]; then
-  pkgs+=(libbullet-dev valgrind python3-matplotlib python3-meshio)
+  pkgs+=(libbullet-dev libmujoco-dev valgrind python3-matplotlib python3-meshio)
 fi
 # Node.js and npm for the viewer's packages, from Debian unless the machine has them already
 command -v node >/dev/null 2>&1 || pkgs+=(nodejs)

@@ -246,3 +246,35 @@ TEST_CASE("MuscleFibre: literature lengths scale to the chain's rest length", "[
   muscle.update_tension({x.data(), x.data() + 2, x.data() + 4, 2}, {v.data(), v.data() + 2, v.data() + 4, 2}, 1e-4);
   CHECK(muscle.contraction_tension(0) == Approx(0).margin(1e-12));
 }
+
+TEST_CASE("MuJoCoCurves: MuJoCo's muscle at its default shape", "[tissue][contraction]") {
+  using C = sinew::MuJoCoCurves;
+  // f_L: 0 outside [0.5, 1.6], 1 at 1, half at the joins a = 0.75 and b = 1.3, continuous
+  CHECK(C::active_length(0.49) == 0);
+  CHECK(C::active_length(1.61) == 0);
+  CHECK(C::active_length(1.0) == 1);
+  CHECK(C::active_length(0.75) == Approx(0.5));
+  CHECK(C::active_length(1.3) == Approx(0.5));
+  CHECK(C::active_length(0.625) == Approx(0.125));  // (x = 0.5)^2 / 2
+  const S e = 1e-9;
+  for (const S l : {0.5, 0.75, 1.0, 1.3, 1.6})
+    CHECK(C::active_length(l + e) - C::active_length(l - e) == Approx(0).margin(1e-7));
+  // f_V: 0 at -1, 1 at 0, fvmax = 1.2 from fvmax - 1 = 0.2 on
+  CHECK(C::velocity(-1.0) == 0);
+  CHECK(C::velocity(-0.5) == Approx(0.25));
+  CHECK(C::velocity(0.0) == 1);
+  CHECK(C::velocity(0.1) == Approx(1.2 - 0.01 / 0.2));
+  CHECK(C::velocity(0.5) == Approx(1.2));
+  for (const S v : {-1.0, 0.0, 0.2}) CHECK(C::velocity(v + e) - C::velocity(v - e) == Approx(0).margin(1e-7));
+  // f_PE: 0 to 1, fpmax / 2 = 0.65 at b = 1.3, then fpmax / (b - 1) per unit length
+  CHECK(C::passive(1.0) == 0);
+  CHECK(C::passive(1.3) == Approx(0.65));
+  CHECK(C::passive(1.45) == Approx(0.65 + 1.3 * 0.5));
+  // a muscle of range (0.75, 1.05) and length range (0.2, 0.3): L_o = 1/3 m, normalised length
+  // 0.75 at 0.2 m and 1.05 at 0.3 m
+  const auto f = sinew::mujoco_fibre<S>(0.75, 1.05, 0.2, 0.3);
+  CHECK(f.optimal_length == Approx(1.0 / 3));
+  CHECK(sinew::FibreState<S>::of(f, 0.2, 0.0).length == Approx(0.75));
+  CHECK(sinew::FibreState<S>::of(f, 0.3, 0.0).length == Approx(1.05));
+  CHECK(sinew::FibreState<S>::of(f, 0.25, 0.5).velocity == Approx(0.5 / (1.5 / 3)));
+}

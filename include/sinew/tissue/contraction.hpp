@@ -2,7 +2,8 @@
 // chain, from the activation and the muscle's length and speed (docs/model.md, "Contraction").
 //  - LinearContraction: the paper's a F_max, whatever the length and speed;
 //  - HillContraction<Curves>: a Hill-type muscle, a F_max f_L f_V + F_max f_PE along a rigid
-//    tendon with constant-thickness pennation, on the curves of De Groote et al. (2016) by default.
+//    tendon with constant-thickness pennation, on the curves of De Groote et al. (2016) by default
+//    or MuJoCo's (MuJoCoCurves).
 // And the first-order activation dynamics that turns an excitation into an activation.
 #pragma once
 
@@ -93,6 +94,56 @@ struct DeGroote2016Curves {
   }
 };
 
+/// MuJoCo's muscle curves (MuJoCo 2.2, `mju_muscleGain`, `mju_muscleBias`; the documented
+/// `muscle` actuator), at its default shape lmin = 0.5, lmax = 1.6, fvmax = 1.2, fpmax = 1.3:
+/// f_L a bump of four quadratic pieces, 0 outside [lmin, lmax] and 1 at 1; f_V 0 below v = -1,
+/// (v + 1)^2 up to 0, then rising to fvmax at v = fvmax - 1; f_PE 0 below 1, a quadratic to half
+/// fpmax at (1 + lmax) / 2, then linear. v is normalised by vmax optimal lengths per second (set
+/// MuscleFibre::max_velocity to MuJoCo's vmax, 1.5 by default). A MuJoCo muscle of `range`
+/// (r0, r1) and `lengthrange` (L0, L1) is the fibre L_o = (L1 - L0) / (r1 - r0),
+/// L_ts = L0 - r0 L_o, no pennation (mujoco_fibre).
+struct MuJoCoCurves {
+  static constexpr const char* name = "MuJoCo";
+  static constexpr double lmin = 0.5, lmax = 1.6, fvmax = 1.2, fpmax = 1.3, vmax = 1.5;
+  template <class S>
+  static S active_length(S l) {
+    if (l < S(lmin) || l > S(lmax)) return S(0);
+    const S a = S(0.5) * (S(lmin) + 1), b = S(0.5) * (1 + S(lmax));
+    if (l <= a) {
+      const S x = (l - S(lmin)) / (a - S(lmin));
+      return S(0.5) * x * x;
+    }
+    if (l <= 1) {
+      const S x = (1 - l) / (1 - a);
+      return 1 - S(0.5) * x * x;
+    }
+    if (l <= b) {
+      const S x = (l - 1) / (b - 1);
+      return 1 - S(0.5) * x * x;
+    }
+    const S x = (S(lmax) - l) / (S(lmax) - b);
+    return S(0.5) * x * x;
+  }
+  template <class S>
+  static S velocity(S v) {
+    const S y = S(fvmax) - 1;
+    if (v <= -1) return S(0);
+    if (v <= 0) return (v + 1) * (v + 1);
+    if (v <= y) return S(fvmax) - (y - v) * (y - v) / y;
+    return S(fvmax);
+  }
+  template <class S>
+  static S passive(S l) {
+    const S b = S(0.5) * (1 + S(lmax));
+    if (l <= 1) return S(0);
+    if (l <= b) {
+      const S x = (l - 1) / (b - 1);
+      return S(fpmax) * S(0.5) * x * x;
+    }
+    return S(fpmax) * (S(0.5) + (l - b) / (b - 1));
+  }
+};
+
 /// The fibre's state from the muscle-tendon length L and its rate (rigid tendon, constant-thickness
 /// pennation: the fibre keeps its height L_o sin(alpha_o) across the muscle).
 template <class S>
@@ -111,6 +162,17 @@ struct FibreState {
     return s;
   }
 };
+
+/// The fibres of a MuJoCo muscle of `range` (r0, r1) and `lengthrange` (L0, L1) [m], with its vmax
+/// [optimal lengths / s] (MuJoCoCurves).
+template <class S>
+MuscleFibre<S> mujoco_fibre(S r0, S r1, S length0, S length1, S vmax = S(MuJoCoCurves::vmax)) {
+  MuscleFibre<S> f;
+  f.optimal_length = (length1 - length0) / (r1 - r0);
+  f.tendon_slack = length0 - r0 * f.optimal_length;
+  f.max_velocity = vmax;
+  return f;
+}
 
 /// A Hill-type muscle: the tension along the chain is
 /// F_max (a f_L(l) f_V(v) + f_PE(l)) cos(alpha), l and v the fibre's normalised length and
