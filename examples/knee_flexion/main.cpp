@@ -46,10 +46,13 @@ struct Args {
   int max_frames = 300;  // at most this many frames (the interval widens for long runs)
   sinew::model::SliceModelOptions<S> model;
   std::vector<std::pair<S, S>> knee_path;  // --knee-path: (time s, angle rad) knots; empty: the knee is free
+  std::vector<std::pair<S, S>> track;      // --track: (time s, angle rad) knots the muscles follow; empty: none
+  std::string contraction = "linear";      // --contraction: linear (the paper's) or hill
 };
 
-/// --knee-path's value: "T1:A1,T2:A2,..." (time s, angle deg), into (time, angle rad) knots.
-std::vector<std::pair<S, S>> parse_path(const std::string& v) {
+/// --knee-path's or --track's value: "T1:A1,T2:A2,..." (time s, angle deg), into (time, angle
+/// rad) knots.
+std::vector<std::pair<S, S>> parse_path(const std::string& v, const char* option = "--knee-path") {
   std::vector<std::pair<S, S>> knots;
   std::size_t at = 0;
   while (at <= v.size()) {
@@ -67,8 +70,8 @@ std::vector<std::pair<S, S>> parse_path(const std::string& v) {
     };
     double t = 0, a = 0;
     if (colon == std::string::npos || !whole(knot.substr(0, colon), t) || !whole(knot.substr(colon + 1), a))
-      throw sinew::InvalidInput("knee_flexion: --knee-path needs knots TIME:ANGLE (s, deg) joined by commas, not '" +
-                                knot + "' in '" + v + "'");
+      throw sinew::InvalidInput(std::string("knee_flexion: ") + option +
+                                " needs knots TIME:ANGLE (s, deg) joined by commas, not '" + knot + "' in '" + v + "'");
     knots.push_back({S(t), S(a * M_PI / 180)});
     at = comma + 1;
   }
@@ -111,6 +114,14 @@ void usage() {
       "  --collision R      projection (the paper's closest-point rule, default), full (swept\n"
       "                     point-triangle tests, muscle-muscle and muscle-bone contact) or none\n"
       "  --activation A     peak activation of the biceps femoris, in [0, 1] (default 0.85)\n"
+      "  --contraction C    linear (the paper's a F_max, default) or hill (a Hill-type muscle\n"
+      "                     on De Groote et al. 2016's curves; docs/model.md, \"Contraction\")\n"
+      "  --track P          the muscles that cross the knee follow the knee angle along a smooth\n"
+      "                     (minimum-jerk) path through the knots P = \"T1:A1,T2:A2,...\" (time s,\n"
+      "                     angle deg): inverse dynamics and static optimisation set their\n"
+      "                     excitations (docs/model.md, \"Tracking a joint trajectory\"); the\n"
+      "                     summary gives the RMS error and each muscle's peak activation, the\n"
+      "                     CSV the target angle; in place of the biceps femoris' ramp\n"
       "  --knee-path P      prescribe the knee angle along a piecewise-linear path through the\n"
       "                     knots P = \"T1:A1,T2:A2,...\" (time s, angle deg, times increasing); the\n"
       "                     muscles and the fat simulate as usual, and the CSV's\n"
@@ -213,6 +224,10 @@ Args parse(int argc, char** argv) {
       a.integrator = choice({"semi-implicit", "explicit-euler", "verlet", "rk4"});
     } else if (k == "--collision") {
       a.collision = choice({"projection", "full", "none"});
+    } else if (k == "--contraction") {
+      a.contraction = choice({"linear", "hill"});
+    } else if (k == "--track") {
+      a.track = parse_path(value(), "--track");
     } else if (k == "--activation") {
       a.activation = number([](double d) { return d >= 0 && d <= 1; }, "an activation in [0, 1]");
     } else if (k == "--threads") {
@@ -231,6 +246,8 @@ Args parse(int argc, char** argv) {
       throw sinew::InvalidInput("knee_flexion: unknown option " + k + " (see --help)");
     }
   }
+  if (!a.track.empty() && !a.knee_path.empty())
+    throw sinew::InvalidInput("knee_flexion: --track and --knee-path both move the knee; give one of them");
   return a;
 }
 
@@ -269,8 +286,11 @@ struct Outcome {
   S reported_peak = -1;                              ///< the largest knee angle at a report [rad]
   S peak_drive = 0;                                  ///< the largest |drive torque| at a report [N m]
   sinew::index worst_inverted = 0, steps = 0;
-  S suggested_dt = 0;              ///< sinew::suggest_dt of the scene [s]
-  sinew::index planned_steps = 0;  ///< the run's step count (step_counts)
+  S suggested_dt = 0;                         ///< sinew::suggest_dt of the scene [s]
+  double track_squares = 0, track_worst = 0;  ///< --track: the sum of squared errors [deg^2], the worst [deg]
+  sinew::index track_steps = 0;
+  std::vector<std::pair<std::string, S>> peak_activation;  ///< per muscle
+  sinew::index planned_steps = 0;                          ///< the run's step count (step_counts)
   bool csv_written = false;
   Clock::time_point start{};
   double wall = -1;   ///< [s]; < 0 while running
@@ -307,10 +327,10 @@ std::pair<sinew::index, sinew::index> step_counts(const Args& a, S dt) {
   return {sinew::index(steps), sinew::index(every)};
 }
 
-/// The flexion with integrator I and collision rule Rule; returns the exit code.
-template <class I, class Rule>
+/// The flexion with integrator I, collision rule Rule and the muscles Muscles; returns the exit code.
+template <class I, class Rule, class Muscles>
 int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
-  using Scene = sinew::Scene<I, Rule, sinew::OpenMP, sinew::SpringMuscle<S>, sinew::ShapeMatchingSkin<S>>;
+  using Scene = sinew::Scene<I, Rule, sinew::OpenMP, Muscles, sinew::ShapeMatchingSkin<S>>;
   sinew::SceneOptions<S> options;
   options.dt = args.dt > 0 ? args.dt : default_dt;
   options.check_interval = args.check_interval;
@@ -319,13 +339,13 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   // asked for, so that a second thread never makes a small knee slower (docs/performance.md)
   exec.threads = args.threads;
   std::optional<Scene> built;
-  built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
+  built.emplace(model.skeleton, options, Muscles(model.muscles), model.fat, I{}, Rule{}, exec);
   out.suggested_dt = sinew::suggest_dt(*built);
   const S stable = out.suggested_dt / S(0.9);  // the integrator's stable step on the fastest mode
   if (args.dt <= 0 && out.suggested_dt < default_dt) {
     // no --dt: the default step where it is stable, else suggest_dt's
     options.dt = out.suggested_dt;
-    built.emplace(model.skeleton, options, model.muscles, model.fat, I{}, Rule{}, exec);
+    built.emplace(model.skeleton, options, Muscles(model.muscles), model.fat, I{}, Rule{}, exec);
   }
   args.dt = options.dt;
   const auto [steps, every] = step_counts(args, args.dt);
@@ -344,6 +364,10 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   const sinew::index knee_dof = scene.skeleton().joint_dof(knee);
   auto& m = scene.template tissue<0>();
   const sinew::index flexors[2] = {m.muscle_index("biceps_femoris_long"), m.muscle_index("biceps_femoris_short")};
+  std::optional<sinew::JointTracker<S>> tracker;
+  if (!args.track.empty()) tracker.emplace(knee, sinew::SmoothPath<S>(args.track));
+  out.peak_activation.clear();
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) out.peak_activation.push_back({m.muscle(i).name, S(0)});
 
   const std::string csv_path = args.out + "/knee_flexion.csv";
   std::ofstream csv(csv_path);
@@ -352,7 +376,11 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_N";
   for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.muscle(i).name << "_length_m";
   csv << ",activation,worst_volume_ratio,mean_volume_ratio,inverted,max_penetration_m,muscle_volume_min,"
-         "muscle_volume_max,knee_fat_torque_Nm,fat_elastic_energy_J,knee_drive_torque_Nm\n";
+         "muscle_volume_max,knee_fat_torque_Nm,fat_elastic_energy_J,knee_drive_torque_Nm";
+  for (sinew::index i = 0; i < m.muscle_count(); ++i)
+    csv << ',' << m.muscle(i).name << "_excitation," << m.muscle(i).name << "_activation";
+  if (tracker) csv << ",target_angle_deg";
+  csv << '\n';
 
   // the peak flexion of the steps since the last check, kept once a check has passed; a step
   // that both reports and records a frame is checked once
@@ -391,7 +419,10 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
                              .elastic;
     csv << ',' << m.activation(flexors[0]) << ',' << d.worst_volume_ratio << ',' << d.mean_volume_ratio << ','
         << d.inverted << ',' << d.max_penetration << ',' << *vmin << ',' << *vmax << ',' << fat_torque << ','
-        << fat_energy << ',' << scene.drive_torque(knee) << '\n';
+        << fat_energy << ',' << scene.drive_torque(knee);
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.excitation(i) << ',' << m.activation(i);
+    if (tracker) csv << ',' << tracker->path().angle(scene.time()) * 180 / M_PI;
+    csv << '\n';
     out.peak_drive = std::max(out.peak_drive, std::abs(scene.drive_torque(knee)));
     if (scene.joint_angle(knee) > out.reported_peak) {
       out.reported_peak = scene.joint_angle(knee);
@@ -426,9 +457,20 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   const Clock::time_point start = out.start = Clock::now();
   Clock::time_point shown = start;
   for (sinew::index s = 1; s <= steps; ++s) {
-    for (sinew::index f : flexors) m.set_activation(f, sinew::model::flexor_activation(scene.time(), args.activation));
+    if (tracker)
+      tracker->template control<0>(scene);
+    else
+      for (sinew::index f : flexors)
+        m.set_activation(f, sinew::model::flexor_activation(scene.time(), args.activation));
     scene.step();
     out.steps = s;
+    for (sinew::index i = 0; i < m.muscle_count(); ++i)
+      out.peak_activation[std::size_t(i)].second =
+          std::max(out.peak_activation[std::size_t(i)].second, m.activation(i));
+    if (tracker) {
+      const double e = double(scene.joint_angle(knee) - tracker->path().angle(scene.time())) * 180 / M_PI;
+      out.track_squares += e * e, out.track_worst = std::max(out.track_worst, std::abs(e)), ++out.track_steps;
+    }
     pending_angle = std::max(pending_angle, scene.joint_angle(knee));
     if (s % every == 0) report();
     frame();
@@ -449,11 +491,18 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   return 0;
 }
 
+template <class I, class Rule>
+int with_muscles(Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
+  if (a.contraction == "hill")
+    return run<I, Rule, sinew::SpringMuscle<S, sinew::HillContraction<>>>(a, model, out, anim);
+  return run<I, Rule, sinew::SpringMuscle<S>>(a, model, out, anim);
+}
+
 template <class I>
 int with_rule(Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
-  if (a.collision == "full") return run<I, sinew::FullCollision>(a, model, out, anim);
-  if (a.collision == "none") return run<I, sinew::NoCollision>(a, model, out, anim);
-  return run<I, sinew::ClosestPointProjection>(a, model, out, anim);
+  if (a.collision == "full") return with_muscles<I, sinew::FullCollision>(a, model, out, anim);
+  if (a.collision == "none") return with_muscles<I, sinew::NoCollision>(a, model, out, anim);
+  return with_muscles<I, sinew::ClosestPointProjection>(a, model, out, anim);
 }
 
 int dispatch(Args& a, const sinew::model::KneeModel<S>& model, Outcome& out, Animation& anim) {
@@ -509,9 +558,10 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
               long(model.fat.element_count()), long(a.model.fat.rays));
   for (sinew::index i = 0; i < model.muscles.muscle_count(); ++i)
     std::printf("%s %s %.0f g", i ? "," : "", model.muscles.muscle(i).name.c_str(), 1e3 * model.muscles.muscle(i).mass);
-  std::printf("\nrun        %s, %s rule, dt %.3g s (suggest_dt %.3g s), %ld of %ld steps, %d thread%s\n",
-              a.integrator.c_str(), a.collision.c_str(), a.dt, o.suggested_dt, long(o.steps), long(o.planned_steps),
-              a.threads, a.threads > 1 ? "s" : "");
+  std::printf(
+      "\nrun        %s, %s rule, %s contraction, dt %.3g s (suggest_dt %.3g s), %ld of %ld steps, %d thread%s\n",
+      a.integrator.c_str(), a.collision.c_str(), a.contraction.c_str(), a.dt, o.suggested_dt, long(o.steps),
+      long(o.planned_steps), a.threads, a.threads > 1 ? "s" : "");
   const double sim = wall - o.output;
   std::printf("speed      %.2f s wall: %.2f s stepping (%.0f steps/s, %.2f x real time), %.2f s writing frames\n", wall,
               sim, double(o.steps) / sim, double(o.steps) * a.dt / sim, o.output);
@@ -522,6 +572,14 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
   std::printf("skin       most inverted fat elements at a report %ld; deepest fat point in a muscle %.3f mm\n",
               long(o.worst_inverted), 1e3 * o.max_penetration);
   if (!a.knee_path.empty()) std::printf("drive      knee on its path; peak drive torque %.2f N m\n", o.peak_drive);
+  if (!a.track.empty() && o.track_steps > 0)
+    std::printf("tracking   RMS error %.2f deg, worst %.2f deg, over %ld steps (%s contraction)\n",
+                std::sqrt(o.track_squares / double(o.track_steps)), o.track_worst, long(o.track_steps),
+                a.contraction.c_str());
+  std::printf("activation peak:");
+  for (std::size_t i = 0; i < o.peak_activation.size(); ++i)
+    std::printf("%s %s %.2f", i ? "," : "", o.peak_activation[i].first.c_str(), o.peak_activation[i].second);
+  std::printf("\n");
   std::printf(
       "fat        at the report of the largest knee angle (%.1f deg): torque on the knee %.4f N m, elastic "
       "energy %.4f J\n",

@@ -40,6 +40,11 @@ file(WRITE ${OUT}/run "a file, not a folder")
 expect(3 "cannot create the output folder" --duration 0.05)
 file(REMOVE ${OUT}/run)
 
+# --track and --knee-path both move the knee; a bad contraction model or track is named
+expect(1 "--track and --knee-path both move the knee" --track "0:0,1:30" --knee-path "0:0,1:30")
+expect(1 "--contraction takes linear, hill, not 'spring'" --contraction spring)
+expect(1 "--track needs knots TIME:ANGLE" --track "0:0,1")
+
 # --help documents the codes
 execute_process(COMMAND ${KNEE} --help RESULT_VARIABLE rc OUTPUT_VARIABLE help)
 foreach(line "0  the run finished" "1  bad input" "2  unstable" "3  an output could not be written")
