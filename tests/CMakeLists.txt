@@ -26,6 +26,7 @@ set(SINEW_TEST_SOURCES
   collide/test_spatial_hash.cpp
   io/test_io.cpp
   io/test_animation.cpp
+  io/test_opensim.cpp
   model/test_knee.cpp
   model/test_lattice.cpp
   model/test_polygons.cpp

@@ -133,7 +133,9 @@ void usage() {
       "Output\n"
       "  --out DIR          output folder (default out/knee): knee_flexion.csv, the animation\n"
       "                     knee_flexion.glb (glTF 2.0) and knee_flexion.pvd with the folder\n"
-      "                     knee_flexion_vtk (ParaView)\n"
+      "                     knee_flexion_vtk (ParaView), and at the end of a whole run\n"
+      "                     knee_flexion.mot (OpenSim Storage: each joint's angle in degrees,\n"
+      "                     each muscle's force and activation, columns by name)\n"
       "  --fps F            animation frames per simulated second (default 25)\n"
       "  --max-frames N     at most N frames; longer runs get a wider interval (default 300)\n"
       "  --report S         interval of the printed table in seconds (default 0.1)\n"
@@ -369,6 +371,13 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   out.peak_activation.clear();
   for (sinew::index i = 0; i < m.muscle_count(); ++i) out.peak_activation.push_back({m.muscle(i).name, S(0)});
 
+  // the same reports for OpenSim: every joint that moves [deg], each muscle's tension [N] and activation
+  sinew::io::StorageTable motion;
+  motion.name = "knee_flexion";
+  for (sinew::index d = 0; d < scene.skeleton().dof_count(); ++d)
+    motion.labels.push_back(scene.skeleton().joint(scene.skeleton().dof_joint(d)).name);
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) motion.labels.push_back(m.muscle(i).name + "_force");
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) motion.labels.push_back(m.muscle(i).name + "_activation");
   const std::string csv_path = args.out + "/knee_flexion.csv";
   std::ofstream csv(csv_path);
   if (!csv) throw sinew::OutputError(csv_path + ": cannot open for writing (" + std::strerror(errno) + ")");
@@ -423,6 +432,12 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
     for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.excitation(i) << ',' << m.activation(i);
     if (tracker) csv << ',' << tracker->path().angle(scene.time()) * 180 / M_PI;
     csv << '\n';
+    std::vector<double> row;
+    for (sinew::index d = 0; d < scene.skeleton().dof_count(); ++d)
+      row.push_back(scene.joint_angle(scene.skeleton().dof_joint(d)) * 180 / M_PI);
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) row.push_back(m.tension(x, v, i));
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) row.push_back(m.activation(i));
+    if (motion.times.empty() || scene.time() > motion.times.back()) motion.add(scene.time(), std::move(row));
     out.peak_drive = std::max(out.peak_drive, std::abs(scene.drive_torque(knee)));
     if (scene.joint_angle(knee) > out.reported_peak) {
       out.reported_peak = scene.joint_angle(knee);
@@ -488,6 +503,7 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
   csv.close();
   if (!csv) throw sinew::OutputError(csv_path + ": write error (" + std::strerror(errno) + ")");
   out.csv_written = true;
+  sinew::io::write_storage(args.out + "/knee_flexion.mot", motion);
   return 0;
 }
 
@@ -586,6 +602,10 @@ void summary(const Args& a, const std::string& source, const sinew::io::SliceSta
       o.reported_peak * 180 / M_PI, o.fat_torque_at_peak, o.fat_energy_at_peak);
   if (o.csv_written || !complete)
     std::printf("table      %s/knee_flexion.csv%s\n", a.out.c_str(), complete ? "" : " (up to the failure)");
+  if (complete && o.csv_written)
+    std::printf(
+        "motion     %s/knee_flexion.mot (OpenSim Storage: joint angles [deg], muscle forces [N], activations)\n",
+        a.out.c_str());
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "sinew/integrate/semi_implicit_euler.hpp"
 #include "sinew/integrate/velocity_verlet.hpp"
 #include "sinew/io/gltf.hpp"
+#include "sinew/io/opensim.hpp"
 #include "sinew/io/recording.hpp"
 #include "sinew/io/slice_stack.hpp"
 #include "sinew/io/vtk.hpp"

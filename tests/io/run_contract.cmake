@@ -45,6 +45,22 @@ expect(1 "--track and --knee-path both move the knee" --track "0:0,1:30" --knee-
 expect(1 "--contraction takes linear, hill, not 'spring'" --contraction spring)
 expect(1 "--track needs knots TIME:ANGLE" --track "0:0,1")
 
+# a whole run writes the motion for OpenSim: its header and a column per joint and muscle
+execute_process(COMMAND ${KNEE} --out ${OUT}/motion --duration 0.05 --max-frames 2 RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out ERROR_QUIET)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "\nmotion     [^\n]*knee_flexion.mot")
+  message(FATAL_ERROR "knee_flexion --duration 0.05: exit ${rc}, no motion named:\n${out}")
+endif()
+file(STRINGS ${OUT}/motion/knee_flexion.mot mot)
+list(GET mot 0 name)
+list(GET mot 4 degrees)
+list(GET mot 5 end)
+list(GET mot 6 labels)
+if(NOT name STREQUAL "knee_flexion" OR NOT degrees STREQUAL "inDegrees=yes" OR NOT end STREQUAL "endheader"
+   OR NOT labels MATCHES "^time\tknee\t.*biceps_femoris_long_force\t.*vastus_intermedius_activation$")
+  message(FATAL_ERROR "knee_flexion.mot: not OpenSim's header and columns:\n${mot}")
+endif()
+
 # --help documents the codes
 execute_process(COMMAND ${KNEE} --help RESULT_VARIABLE rc OUTPUT_VARIABLE help)
 foreach(line "0  the run finished" "1  bad input" "2  unstable" "3  an output could not be written")
