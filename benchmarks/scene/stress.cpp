@@ -7,8 +7,11 @@
 //  3. stress scenes of the knee: full activation from rest, flexion into the joint limit, random
 //     perturbations of every point, and 10^6 steps at the default dt; for each, whether it stays
 //     stable (a failure is caught and named), the energy drift, the inverted fat elements and the
-//     worst volume ratio, and whether any output was not finite.
-//   stress [--quick]   (--quick: 10^5 steps instead of 10^6 in the long run)
+//     worst volume ratio, and whether any output was not finite;
+//  4. the six knee muscles together, under both contraction models: all at one activation in
+//     [0, 1], and flexors and extensors alternating at 0.5 Hz, 10 s each.
+//   stress [--quick] [--together]   (--quick: 10^5 steps instead of 10^6 in the long run, 2 s of
+//   each in 4; --together: only 4)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -259,12 +262,110 @@ void knee_stress(bool quick) {
   }
 }
 
+// ---------------------------------------------------------------- 4. muscles working together
+
+using HillKnee = sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial,
+                              sinew::SpringMuscle<S, sinew::HillContraction<>>, sinew::ShapeMatchingSkin<S>>;
+
+/// What a co-contraction run reports: whether it ran without an instability report, the
+/// excess of the energy over the start and the work done (its largest, / energy scale), the
+/// knee's range, the largest kinetic energy and the fat's worst element.
+struct Together {
+  bool stable = true;
+  std::string failure;
+  double excess = -std::numeric_limits<double>::infinity(), lowest = 0, highest = 0, worst_ratio = 1, kinetic = 0;
+  sinew::index inverted = 0;
+};
+
+/// `seconds` of the knee scene `Scene` (checks every step, the library's default) with the six
+/// muscles' activations from `activation(muscle, flexor, t)`.
+template <class Scene, class Muscles, class Activation>
+Together together(S seconds, const Activation& activation) {
+  const auto model = knee_model();
+  sinew::SceneOptions<S> so;
+  so.dt = 6e-4;
+  Scene scene(model.skeleton, so, Muscles(model.muscles), model.fat);
+  auto& m = scene.template tissue<0>();
+  const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
+  const auto table = sinew::model::knee_muscle_table<S>();
+  Together o;
+  o.lowest = o.highest = scene.joint_angle(knee);
+  try {
+    const auto steps = sinew::index(std::llround(seconds / so.dt));
+    for (sinew::index s = 0; s < steps; ++s) {
+      for (sinew::index i = 0; i < m.muscle_count(); ++i) {
+        const auto* km = sinew::model::find_knee_muscle(table, m.muscle(i).name);
+        m.set_activation(i, activation(i, km && km->flexor, scene.time()));
+      }
+      scene.step();
+      if ((s + 1) % 50 == 0) {
+        const auto e = scene.energy();
+        const S excess = e.total() - scene.energy_reference().total() - e.active_work - scene.constraint_work();
+        o.excess = std::max(o.excess, double(excess / scene.energy_scale()));
+        o.kinetic = std::max(o.kinetic, double(e.kinetic));
+        const double angle = scene.joint_angle(knee) * 180 / M_PI;
+        o.lowest = std::min(o.lowest, angle), o.highest = std::max(o.highest, angle);
+        const sinew::Diagnostics<S> d = sinew::diagnose(scene);
+        o.inverted = std::max(o.inverted, d.inverted);
+        o.worst_ratio = std::min(o.worst_ratio, double(d.worst_volume_ratio));
+      }
+    }
+  } catch (const sinew::Unstable& e) {
+    o.stable = false;
+    o.failure = e.what();
+  }
+  return o;
+}
+
+void print_together(const std::string& name, const char* model, const Together& o) {
+  std::printf("| %s | %s | %s | %+.2e | %.1f .. %.1f | %.2f | %ld | %.3f |\n", name.c_str(), model,
+              o.stable ? "yes" : "**no**", o.excess, o.lowest, o.highest, o.kinetic, long(o.inverted), o.worst_ratio);
+  if (!o.stable) std::printf("|  | failure: %s |\n", o.failure.c_str());
+}
+
+void cocontraction(bool quick) {
+  const S seconds = quick ? 2 : 10;
+  std::printf(
+      "\n## 4. Muscles working together: %.0f s of the knee from the phantom's slices (fat, projection rule, "
+      "semi-implicit Euler, dt 6e-4 s, checks every step)\n\n",
+      seconds);
+  std::printf(
+      "| activations | contraction | no instability report | largest excess / scale | knee [deg] | largest kinetic "
+      "energy [J] | most inverted | worst volume ratio |\n|---|---|---|---:|---:|---:|---:|---:|\n");
+  auto both = [&](const std::string& name, auto activation) {
+    print_together(name, "linear", together<Knee, sinew::SpringMuscle<S>>(seconds, activation));
+    print_together(name, "Hill (De Groote 2016)",
+                   together<HillKnee, sinew::SpringMuscle<S, sinew::HillContraction<>>>(seconds, activation));
+  };
+  for (const S a : {0.0, 0.25, 0.5, 0.75, 1.0})
+    both("all six at " + std::to_string(a).substr(0, 4), [a](sinew::index, bool, S) { return a; });
+  // flexors and extensors in turn at 0.5 Hz, over a 20 % base
+  both("flexors and extensors alternating at 0.5 Hz, 0.2 to 1", [](sinew::index, bool flexor, S t) {
+    const S s = std::sin(2 * M_PI * 0.5 * t);
+    return S(0.2) + S(0.8) * std::max(flexor ? s : -s, S(0));
+  });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  bool quick = false, together_only = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      quick = true;
+    } else if (a == "--together") {
+      together_only = true;
+    } else {
+      std::fprintf(stderr, "stress: unknown option '%s' (stress [--quick] [--together])\n", argv[i]);
+      return 1;
+    }
+  }
   std::printf("# Stability stress (benchmarks/scene/stress.cpp)\n");
-  springs();
-  knee_dt();
-  knee_stress(quick);
+  if (!together_only) {
+    springs();
+    knee_dt();
+    knee_stress(quick);
+  }
+  cocontraction(quick);
 }
