@@ -35,10 +35,12 @@ class SmoothPath {
     for (std::size_t k = 0; k < knots_.size(); ++k) {
       detail::require(std::isfinite(double(knots_[k].first)) && std::isfinite(double(knots_[k].second)),
                       "SmoothPath: knot " + std::to_string(k) + " is not finite");
-      detail::require(k == 0 || knots_[k].first > knots_[k - 1].first,
-                      "SmoothPath: the knots' times must increase, but knot " + std::to_string(k) + " is at " +
-                          std::to_string(double(knots_[k].first)) + " s, after " +
-                          std::to_string(double(knots_[k - 1].first)) + " s");
+      // the message reads the knot before, so it is built only where there is one
+      detail::require_lazy(k == 0 || knots_[k].first > knots_[k - 1].first, [&] {
+        return "SmoothPath: the knots' times must increase, but knot " + std::to_string(k) + " is at " +
+               std::to_string(double(knots_[k].first)) + " s, after " + std::to_string(double(knots_[k - 1].first)) +
+               " s";
+      });
     }
   }
   /// Angle [rad], rate [rad/s] and acceleration [rad/s^2] at time t.
