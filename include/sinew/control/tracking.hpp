@@ -18,6 +18,7 @@
 
 #include "sinew/core/config.hpp"
 #include "sinew/core/error.hpp"
+#include "sinew/skeleton/drive.hpp"
 
 namespace sinew {
 
@@ -31,17 +32,7 @@ class SmoothPath {
   /// Throws InvalidInput for no knots, a time or angle that is not finite, or times that do not
   /// increase.
   explicit SmoothPath(std::vector<std::pair<S, S>> knots) : knots_(std::move(knots)) {
-    detail::require(!knots_.empty(), "SmoothPath: no knots given");
-    for (std::size_t k = 0; k < knots_.size(); ++k) {
-      detail::require(std::isfinite(double(knots_[k].first)) && std::isfinite(double(knots_[k].second)),
-                      "SmoothPath: knot " + std::to_string(k) + " is not finite");
-      // the message reads the knot before, so it is built only where there is one
-      detail::require_lazy(k == 0 || knots_[k].first > knots_[k - 1].first, [&] {
-        return "SmoothPath: the knots' times must increase, but knot " + std::to_string(k) + " is at " +
-               std::to_string(double(knots_[k].first)) + " s, after " + std::to_string(double(knots_[k - 1].first)) +
-               " s";
-      });
-    }
+    detail::check_knots(knots_, "SmoothPath");
   }
   /// Angle [rad], rate [rad/s] and acceleration [rad/s^2] at time t.
   S angle(S t) const { return at(t, 0); }
@@ -53,8 +44,7 @@ class SmoothPath {
   S at(S t, int derivative) const {
     if (t <= knots_.front().first) return derivative == 0 ? knots_.front().second : S(0);
     if (t >= knots_.back().first) return derivative == 0 ? knots_.back().second : S(0);
-    std::size_t k = 0;
-    while (knots_[k + 1].first < t) ++k;
+    const std::size_t k = detail::knot_segment(knots_, t);
     const S t0 = knots_[k].first, T = knots_[k + 1].first - t0, d = knots_[k + 1].second - knots_[k].second;
     const S s = (t - t0) / T;
     if (derivative == 0) return knots_[k].second + d * s * s * s * (10 - 15 * s + 6 * s * s);
