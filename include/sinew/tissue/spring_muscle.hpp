@@ -499,17 +499,6 @@ class SpringMuscle {
     for (index i = f; i < f + muscle(m).segments; ++i) l += (x.get(i + 1) - x.get(i)).norm();
     return l;
   }
-  /// Rate of that length [m/s], sum_j u_j . (v_{j+1} - v_j).
-  S length_rate(Points<const S> x, Points<const S> v, index m) const {
-    S r = 0;
-    const index f = first_point(m);
-    for (index i = f; i < f + muscle(m).segments; ++i) {
-      const vec3 d = x.get(i + 1) - x.get(i);
-      const S l = d.norm();
-      if (l > 0) r += d.dot(v.get(i + 1) - v.get(i)) / l;
-    }
-    return r;
-  }
   /// The rate at which muscle m's ends lengthen its chain [m/s], u_last . v_insertion -
   /// u_first . v_origin: the path's rate from the motion of the bones it is attached to, the
   /// chain's interior held still (the fibre velocity of a state-dependent contraction model;
@@ -606,13 +595,12 @@ class SpringMuscle {
   }
 
   /// Folds the contraction model's tension t into each spring of muscle m: L_eff = L - t / k.
-  /// A state-dependent model reads the length and rate of the last update_tension (the rest
+  /// A state-dependent model reads the length and rate of the last update_tension (the initial
   /// length and 0 before the first).
   void update_springs(index m) {
     const MuscleSpec<S>& spec = muscle(m);
-    const auto u = static_cast<std::size_t>(m);
-    const S t = Contraction::tension(fibre_[u], spec.max_force, activation(m), state_[u].first, state_[u].second);
-    tension_[u] = t;
+    const S t = tension_at(m, activation(m));
+    tension_[static_cast<std::size_t>(m)] = t;
     for (index i = 0; i < spec.segments; ++i) {
       const auto j = static_cast<std::size_t>(first_point(m) + i);
       if (committed_[j] != t) tension_pending_ = true;
