@@ -448,7 +448,7 @@ class BasicScene {
       return "torque_for: the acceleration must be finite, got " + std::to_string(double(acceleration));
     });
     const std::vector<Pose<S>> p = poses();
-    std::vector<S> tau = muscle_torques(), a(tau.size(), S(0)), drive(tau.size(), S(0));
+    std::vector<S> tau = tissue_torques(p.data()), a(tau.size(), S(0)), drive(tau.size(), S(0));
     for (std::size_t k = 0; k < tau.size(); ++k)
       if (k != std::size_t(d)) tau[k] += external_tau_[k];
     std::vector<unsigned char> held(prescribed_);  // prescribed joints move along their paths: 0 between knots
@@ -601,15 +601,8 @@ class BasicScene {
   }
   /// Torque per degree of freedom that the tissues' attachments exert now [N m].
   std::vector<S> muscle_torques() const {
-    std::vector<S> tau(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
     const std::vector<Pose<S>> p = poses();
-    for_each_tissue([&](const auto& tissue, std::size_t i) {
-      tissue.attachment_forces(points(q_.data(), i), points(v_.data(), i),
-                               [&](index bone, const vec3& x, const vec3& f) {
-                                 skeleton_.add_point_force(p.data(), bone, x, f, tau.data());
-                               });
-    });
-    return tau;
+    return tissue_torques(p.data());
   }
 
   /// Energy of the scene now, with the active work done since the start.
@@ -677,6 +670,17 @@ class BasicScene {
   }
 
  private:
+  /// The tissues' attachment torques per dof at the bone poses p (muscle_torques, torque_for).
+  std::vector<S> tissue_torques(const Pose<S>* p) const {
+    std::vector<S> tau(static_cast<std::size_t>(skeleton_.dof_count()), S(0));
+    for_each_tissue([&](const auto& tissue, std::size_t i) {
+      tissue.attachment_forces(
+          points(q_.data(), i), points(v_.data(), i),
+          [&](index bone, const vec3& x, const vec3& f) { skeleton_.add_point_force(p, bone, x, f, tau.data()); });
+    });
+    return tau;
+  }
+
   template <class F>
   void for_each_tissue(F&& f) {
     for_each_tissue_impl(std::forward<F>(f), std::index_sequence_for<Tissues...>{}, tissues_);
