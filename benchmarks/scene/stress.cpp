@@ -125,14 +125,16 @@ struct Outcome {
   bool stable = true;
   std::string failure;
   double drift = 0;  ///< largest energy not explained by active and constraint work, / energy scale
+  double largest_drift = -std::numeric_limits<double>::infinity();  ///< the same, not clamped at 0
   sinew::index inverted = 0, steps = 0;
-  double worst_ratio = 1, max_angle = 0, wall = 0;
-  bool finite = true;  ///< every reported value finite
+  double worst_ratio = 1, min_angle = 0, max_angle = 0, kinetic = 0, wall = 0;  ///< angles [deg], kinetic [J]
+  bool finite = true;                                                           ///< every reported value finite
 };
 
 /// Runs `steps` steps of `scene`, calling `before(s)` before each (it returns true when it moved
 /// the state by hand: the energy reference starts again there); diagnoses every `every` steps.
-Outcome stress(Knee& scene, sinew::index steps, sinew::index every, const std::function<bool(sinew::index)>& before) {
+template <class Scene>
+Outcome stress(Scene& scene, sinew::index steps, sinew::index every, const std::function<bool(sinew::index)>& before) {
   Outcome o;
   const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   auto e0 = scene.energy();
@@ -144,9 +146,12 @@ Outcome stress(Knee& scene, sinew::index steps, sinew::index every, const std::f
     o.finite = o.finite && std::isfinite(drift) && std::isfinite(d.worst_volume_ratio) &&
                std::isfinite(scene.joint_angle(knee));
     o.drift = std::max(o.drift, drift);
+    o.largest_drift = std::max(o.largest_drift, drift);
     o.inverted = std::max(o.inverted, d.inverted);
     o.worst_ratio = std::min(o.worst_ratio, double(d.worst_volume_ratio));
+    o.min_angle = std::min(o.min_angle, scene.joint_angle(knee) * 180 / M_PI);
     o.max_angle = std::max(o.max_angle, scene.joint_angle(knee) * 180 / M_PI);
+    o.kinetic = std::max(o.kinetic, double(e.kinetic));
   };
   try {
     for (sinew::index s = 0; s < steps; ++s) {
@@ -267,59 +272,34 @@ void knee_stress(bool quick) {
 using HillKnee = sinew::Scene<sinew::SemiImplicitEuler, sinew::ClosestPointProjection, sinew::Serial,
                               sinew::SpringMuscle<S, sinew::HillContraction<>>, sinew::ShapeMatchingSkin<S>>;
 
-/// What a co-contraction run reports: whether it ran without an instability report, the
-/// excess of the energy over the start and the work done (its largest, / energy scale), the
-/// knee's range, the largest kinetic energy and the fat's worst element.
-struct Together {
-  bool stable = true;
-  std::string failure;
-  double excess = -std::numeric_limits<double>::infinity(), lowest = 0, highest = 0, worst_ratio = 1, kinetic = 0;
-  sinew::index inverted = 0;
-};
-
 /// `seconds` of the knee scene `Scene` (checks every step, the library's default) with the six
-/// muscles' activations from `activation(muscle, flexor, t)`.
+/// muscles' activations from `activation(muscle, flexor, t)`, observed every 50 steps.
 template <class Scene, class Muscles, class Activation>
-Together together(S seconds, const Activation& activation) {
+Outcome together(S seconds, const Activation& activation) {
   const auto model = knee_model();
   sinew::SceneOptions<S> so;
   so.dt = 6e-4;
   Scene scene(model.skeleton, so, Muscles(model.muscles), model.fat);
   auto& m = scene.template tissue<0>();
-  const sinew::index knee = scene.skeleton().joint_index(sinew::model::LegNames::knee);
   const auto table = sinew::model::knee_muscle_table<S>();
-  Together o;
-  o.lowest = o.highest = scene.joint_angle(knee);
-  try {
-    const auto steps = sinew::index(std::llround(seconds / so.dt));
-    for (sinew::index s = 0; s < steps; ++s) {
-      for (sinew::index i = 0; i < m.muscle_count(); ++i) {
-        const auto* km = sinew::model::find_knee_muscle(table, m.muscle(i).name);
-        m.set_activation(i, activation(i, km && km->flexor, scene.time()));
-      }
-      scene.step();
-      if ((s + 1) % 50 == 0) {
-        const auto e = scene.energy();
-        const S excess = e.total() - scene.energy_reference().total() - e.active_work - scene.constraint_work();
-        o.excess = std::max(o.excess, double(excess / scene.energy_scale()));
-        o.kinetic = std::max(o.kinetic, double(e.kinetic));
-        const double angle = scene.joint_angle(knee) * 180 / M_PI;
-        o.lowest = std::min(o.lowest, angle), o.highest = std::max(o.highest, angle);
-        const sinew::Diagnostics<S> d = sinew::diagnose(scene);
-        o.inverted = std::max(o.inverted, d.inverted);
-        o.worst_ratio = std::min(o.worst_ratio, double(d.worst_volume_ratio));
-      }
-    }
-  } catch (const sinew::Unstable& e) {
-    o.stable = false;
-    o.failure = e.what();
+  std::vector<bool> flexor;
+  for (sinew::index i = 0; i < m.muscle_count(); ++i) {
+    const auto* km = sinew::model::find_knee_muscle(table, m.muscle(i).name);
+    flexor.push_back(km && km->flexor);
   }
-  return o;
+  return stress(scene, sinew::index(std::llround(seconds / so.dt)), 50, [&](sinew::index) {
+    for (sinew::index i = 0; i < m.muscle_count(); ++i)
+      m.set_activation(i, activation(i, flexor[std::size_t(i)], scene.time()));
+    return false;
+  });
 }
 
-void print_together(const std::string& name, const char* model, const Together& o) {
+/// A row of section 4: the largest excess of the energy over the start and the work done (/
+/// energy scale), the knee's range, the largest kinetic energy and the fat's worst element.
+void print_together(const std::string& name, const char* model, const Outcome& o) {
   std::printf("| %s | %s | %s | %+.2e | %.1f .. %.1f | %.2f | %ld | %.3f |\n", name.c_str(), model,
-              o.stable ? "yes" : "**no**", o.excess, o.lowest, o.highest, o.kinetic, long(o.inverted), o.worst_ratio);
+              o.stable ? "yes" : "**no**", o.largest_drift, o.min_angle, o.max_angle, o.kinetic, long(o.inverted),
+              o.worst_ratio);
   if (!o.stable) std::printf("|  | failure: %s |\n", o.failure.c_str());
 }
 
