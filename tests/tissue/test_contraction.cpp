@@ -8,10 +8,30 @@
 #include <catch2/catch.hpp>
 #include <sinew/sinew.hpp>
 
+#include "../support/chain.hpp"
+
 namespace {
 
 using S = double;
 using Hill = sinew::SpringMuscle<S, sinew::HillContraction<>>;
+
+/// A muscle tissue's points, bound to a skeleton of the world alone and at its initial state.
+struct Started {
+  std::vector<S> x, v;
+  sinew::index n;
+  sinew::Points<S> px() { return {x.data(), x.data() + n, x.data() + 2 * n, n}; }
+  sinew::Points<S> pv() { return {v.data(), v.data() + n, v.data() + 2 * n, n}; }
+};
+template <class Muscles>
+Started start(Muscles& muscles) {
+  const sinew::Skeleton<S> world;
+  muscles.bind(world);
+  const sinew::index n = muscles.point_count();
+  Started s{std::vector<S>(std::size_t(3 * n)), std::vector<S>(std::size_t(3 * n)), n};
+  const auto poses = world.initial_poses();
+  muscles.initial_state(poses.data(), s.px(), s.pv());
+  return s;
+}
 
 // De Groote et al. (2016), restated from the paper's supplement for the check
 S fl(S l) {
@@ -28,25 +48,14 @@ constexpr S f_max = 1000, l_o = 0.1, l_ts = 0.2, alpha_o = 0.3, v_max = 10;
 /// One muscle of one segment from the world origin down to z = -length, its insertion free
 /// and moving at `rate` along the axis; the tension the Hill model sets for it at activation a.
 S hill_tension(S length, S rate, S a) {
-  sinew::MuscleSpec<S> m;
-  m.name = "m";
-  m.origin = {0, {0, 0, 0}};
-  m.segments = 1;
-  m.mass = 0.1;
-  m.stiffness = 1e4;
+  auto m = sinew::test::hanging_chain<S>(1, 1e4, 0.05, 0.05, length, l_ts + l_o * std::cos(alpha_o), 0.0);
   m.max_force = f_max;
-  m.rest_length = l_ts + l_o * std::cos(alpha_o);
   m.fibre = {l_o, l_ts, alpha_o, v_max};
-  m.path = {{0, 0, 0}, {0, 0, -length}};
   Hill muscle({m});
-  muscle.bind(sinew::Skeleton<S>{});
-  std::vector<S> x(6), v(6);
-  const auto poses = sinew::Skeleton<S>{}.initial_poses();
-  muscle.initial_state(poses.data(), {x.data(), x.data() + 2, x.data() + 4, 2},
-                       {v.data(), v.data() + 2, v.data() + 4, 2});
-  v[5] = -rate;  // the insertion's z velocity: lengthening at `rate`
+  Started st = start(muscle);
+  st.v[5] = -rate;  // the insertion's z velocity: lengthening at `rate`
   muscle.set_activation(0, a);
-  muscle.update_tension({x.data(), x.data() + 2, x.data() + 4, 2}, {v.data(), v.data() + 2, v.data() + 4, 2}, 1e-4);
+  muscle.update_tension(st.px(), st.pv(), 1e-4);
   return muscle.contraction_tension(0);
 }
 
@@ -152,20 +161,11 @@ TEST_CASE("ActivationDynamics: an excitation step and its release follow the clo
 }
 
 TEST_CASE("SpringMuscle: set_excitation drives the activation through the muscle's dynamics", "[tissue][contraction]") {
-  sinew::MuscleSpec<S> m;
-  m.name = "m";
-  m.origin = {0, {0, 0, 0}};
-  m.segments = 2;
-  m.mass = 0.1;
-  m.stiffness = 1e3;
+  auto m = sinew::test::hanging_chain<S>(2, 1e3, 0.05, 0.05, 0.2, 0.2, 0.0);
   m.max_force = 100;
-  m.path = {{0, 0, 0}, {0, 0, -0.1}, {0, 0, -0.2}};
   sinew::SpringMuscle<S> muscle({m});
-  muscle.bind(sinew::Skeleton<S>{});
-  std::vector<S> x(9), v(9);
-  const auto poses = sinew::Skeleton<S>{}.initial_poses();
-  const sinew::Points<S> px{x.data(), x.data() + 3, x.data() + 6, 3}, pv{v.data(), v.data() + 3, v.data() + 6, 3};
-  muscle.initial_state(poses.data(), px, pv);
+  Started st = start(muscle);
+  const sinew::Points<S> px = st.px(), pv = st.pv();
   muscle.set_excitation(0, 1);
   CHECK(muscle.excited(0));
   CHECK(muscle.activation(0) == 0);  // the dynamics move it from the next step
@@ -186,14 +186,9 @@ TEST_CASE("SpringMuscle: set_excitation drives the activation through the muscle
 
 TEST_CASE("SpringMuscle: bad fibres, time constants, excitations and names are named", "[tissue][contraction][input]") {
   auto spec = [] {
-    sinew::MuscleSpec<S> m;
+    auto m = sinew::test::hanging_chain<S>(1, 1e3, 0.05, 0.05, 0.2, 0.2, 0.0);
     m.name = "vastus";
-    m.origin = {0, {0, 0, 0}};
-    m.segments = 1;
-    m.mass = 0.1;
-    m.stiffness = 1e3;
     m.max_force = 100;
-    m.path = {{0, 0, 0}, {0, 0, -0.2}};
     return m;
   };
   auto fails = [&](auto change, const char* text) {
@@ -216,34 +211,19 @@ TEST_CASE("SpringMuscle: bad fibres, time constants, excitations and names are n
   auto m = spec();
   m.fibre.tendon_slack = 0.5;
   Hill hill({m});
-  hill.bind(sinew::Skeleton<S>{});
-  std::vector<S> x(6), v(6);
-  const auto poses = sinew::Skeleton<S>{}.initial_poses();
-  CHECK_THROWS_WITH(hill.initial_state(poses.data(), {x.data(), x.data() + 2, x.data() + 4, 2},
-                                       {v.data(), v.data() + 2, v.data() + 4, 2}),
-                    Catch::Contains("fibre.tendon_slack") && Catch::Contains("leaves no fibre"));
+  CHECK_THROWS_WITH(start(hill), Catch::Contains("fibre.tendon_slack") && Catch::Contains("leaves no fibre"));
 }
 
 TEST_CASE("MuscleFibre: literature lengths scale to the chain's rest length", "[tissue][contraction]") {
-  sinew::MuscleSpec<S> m;
-  m.name = "m";
-  m.origin = {0, {0, 0, 0}};
-  m.segments = 1;
-  m.mass = 0.1;
-  m.stiffness = 1e3;
+  auto m = sinew::test::hanging_chain<S>(1, 1e3, 0.05, 0.05, 0.25, 0.25, 0.0);
   m.max_force = 100;
-  m.path = {{0, 0, 0}, {0, 0, -0.25}};
   m.fibre = {0.1, 0.3, 0.0, 10, true};  // a 0.4 m reference muscle on a 0.25 m chain
   Hill muscle({m});
-  muscle.bind(sinew::Skeleton<S>{});
-  std::vector<S> x(6), v(6);
-  const auto poses = sinew::Skeleton<S>{}.initial_poses();
-  muscle.initial_state(poses.data(), {x.data(), x.data() + 2, x.data() + 4, 2},
-                       {v.data(), v.data() + 2, v.data() + 4, 2});
+  Started st = start(muscle);
   CHECK(muscle.fibre(0).optimal_length == Approx(0.0625));
   CHECK(muscle.fibre(0).tendon_slack == Approx(0.1875));
   // at rest the fibres are at their optimal length: the passive force is 0
-  muscle.update_tension({x.data(), x.data() + 2, x.data() + 4, 2}, {v.data(), v.data() + 2, v.data() + 4, 2}, 1e-4);
+  muscle.update_tension(st.px(), st.pv(), 1e-4);
   CHECK(muscle.contraction_tension(0) == Approx(0).margin(1e-12));
 }
 
