@@ -410,7 +410,9 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
     const S angle = scene.joint_angle(knee) * 180 / M_PI;
     const S tau = scene.muscle_torques()[static_cast<std::size_t>(knee_dof)];
     csv << scene.time() << ',' << angle << ',' << scene.joint_velocity(knee) * 180 / M_PI << ',' << tau;
-    for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.tension(x, v, i);
+    std::vector<S> force;  // each muscle's tension at its insertion [N], for every output below
+    for (sinew::index i = 0; i < m.muscle_count(); ++i) force.push_back(m.tension(x, v, i));
+    for (const S f : force) csv << ',' << f;
     for (sinew::index i = 0; i < m.muscle_count(); ++i) csv << ',' << m.length(x, i);
     const sinew::Diagnostics<S> d = sinew::diagnose(scene);
     const auto [vmin, vmax] = std::minmax_element(d.muscle_volume_ratio.begin(), d.muscle_volume_ratio.end());
@@ -435,7 +437,7 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
     std::vector<double> row;
     for (sinew::index d = 0; d < scene.skeleton().dof_count(); ++d)
       row.push_back(scene.joint_angle(scene.skeleton().dof_joint(d)) * 180 / M_PI);
-    for (sinew::index i = 0; i < m.muscle_count(); ++i) row.push_back(m.tension(x, v, i));
+    row.insert(row.end(), force.begin(), force.end());
     for (sinew::index i = 0; i < m.muscle_count(); ++i) row.push_back(m.activation(i));
     if (motion.times.empty() || scene.time() > motion.times.back()) motion.add(scene.time(), std::move(row));
     out.peak_drive = std::max(out.peak_drive, std::abs(scene.drive_torque(knee)));
@@ -445,13 +447,13 @@ int run(Args& args, const sinew::model::KneeModel<S>& model, Outcome& out, Anima
     }
     if (!csv) throw sinew::OutputError(csv_path + ": write error (" + std::strerror(errno) + ")");
     std::printf("%7.3f %9.2f %9.3f %8.1f %8.1f %8.1f %8.1f %8.3f %5ld %9.3f %8.4f\n", scene.time(), angle, tau,
-                m.tension(x, v, 0), m.tension(x, v, 1), m.tension(x, v, 2), m.tension(x, v, 3), d.worst_volume_ratio,
-                long(d.inverted), d.max_penetration * 1e3, std::abs(*vmin - 1) > std::abs(*vmax - 1) ? *vmin : *vmax);
+                force[0], force[1], force[2], force[3], d.worst_volume_ratio, long(d.inverted), d.max_penetration * 1e3,
+                std::abs(*vmin - 1) > std::abs(*vmax - 1) ? *vmin : *vmax);
     out.worst_inverted = std::max(out.worst_inverted, d.inverted);
     out.worst_ratio = std::min(out.worst_ratio, d.worst_volume_ratio);
     out.worst_muscle = std::max({out.worst_muscle, std::abs(*vmin - 1), std::abs(*vmax - 1)});
     out.max_penetration = std::max(out.max_penetration, d.max_penetration);
-    for (int f = 0; f < 2; ++f) out.peak_force[f] = std::max(out.peak_force[f], m.tension(x, v, flexors[f]));
+    for (int f = 0; f < 2; ++f) out.peak_force[f] = std::max(out.peak_force[f], force[std::size_t(flexors[f])]);
   };
 
   // step, setting the activation before each step; report at fixed intervals; show progress on
