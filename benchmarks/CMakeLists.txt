@@ -4,7 +4,8 @@ set(SINEW_BENCH_ARCH native CACHE STRING "The -march of the benchmark binaries")
 
 # one binary per layer; benchmarks/ mirrors include/sinew/
 foreach(src IN ITEMS exec/bench_exec.cpp kernels/bench_spring.cpp integrate/bench_update.cpp tissue/bench_tissue.cpp
-                    collide/bench_collide.cpp scene/bench_scene.cpp integrate/bench_precision.cpp)
+                    collide/bench_collide.cpp scene/bench_scene.cpp scene/bench_knee_size.cpp
+                    integrate/bench_precision.cpp)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE sinew::sinew sinew_warnings benchmark::benchmark)

@@ -3,7 +3,7 @@
 # docs/data/<binary>.json. Usage: benchmarks/run.sh [binary ...]   (default: all of them)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-all=(bench_exec bench_spring bench_update bench_tissue bench_collide bench_scene bench_precision bench_bullet)
+all=(bench_exec bench_spring bench_update bench_tissue bench_collide bench_scene bench_knee_size bench_precision bench_bullet)
 selected=("$@")
 [[ ${#selected[@]} -gt 0 ]] || selected=("${all[@]}")
 for b in "${selected[@]}"; do

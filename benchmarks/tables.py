@@ -31,8 +31,11 @@ import sys
 NS_PER_UNIT = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
 # counters printed as they are, and those that Google Benchmark writes in seconds (inverted rates)
 # and that are printed in ns
-COUNTERS = ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel", "dt", "error_angle", "error_position")
+COUNTERS = ("ns_per_elem", "GBps", "x_realtime", "work_us", "parallel", "dt", "error_angle", "error_position",
+            "fat_points")
 SECONDS_AS_NS = ("ns_per_node",)
+# counters that count things, printed whole
+COUNTS = ("fat_points",)
 
 
 def fuzz_table(path, data):
@@ -94,7 +97,7 @@ def main(paths, row_filter=None):
                 v = b.get(c)
                 if v is not None and c in SECONDS_AS_NS:
                     v *= 1e9
-                vals.append("" if v is None else f"{v:.3g}")
+                vals.append("" if v is None else f"{int(v):,}" if c in COUNTS else f"{v:.3g}")
             if extra:
                 t = triad.get(threads(b))
                 vals.append(f"{b['GBps'] / t:.2f}" if t and b.get("GBps") else "")

@@ -214,3 +214,34 @@ TEST_CASE("OpenMP: a pass split by runs gives each thread the values of its poin
     start += 3 * m;
   }
 }
+
+namespace {
+/// A pass of uneven cost: its indices go to the threads in turn, 4 at a time.
+struct Interleaved {
+  static constexpr sinew::index interleave = 4;
+  int* thread;
+  int* visits;
+  void operator()(sinew::index i) const {
+    thread[i] = this_thread();
+    visits[i] += 1;
+  }
+};
+}  // namespace
+
+TEST_CASE("OpenMP: a kernel of uneven cost goes to the threads in chunks of its interleave, in turn", "[exec]") {
+  // 4099 indices (not a multiple of the chunk) on two threads, every pass parallel
+  const sinew::index n = 4099;
+  std::vector<int> thread(std::size_t(n), -1), visits(std::size_t(n), 0);
+  sinew::for_each(sinew::OpenMP{0, 2}, n, Interleaved{thread.data(), visits.data()});
+  CHECK(std::count(visits.begin(), visits.end(), 1) == n);
+#if defined(_OPENMP)
+  // index i runs on thread (i / 4) mod 2: chunk c = i / 4 on thread c mod 2
+  sinew::index elsewhere = 0;
+  for (sinew::index i = 0; i < n; ++i) elsewhere += thread[std::size_t(i)] != int((i / 4) % 2);
+  CHECK(elsewhere == 0);
+#endif
+  // a team of one runs it whole on the calling thread
+  std::fill(visits.begin(), visits.end(), 0);
+  sinew::for_each(sinew::OpenMP{0, 1}, n, Interleaved{thread.data(), visits.data()});
+  CHECK(std::count(visits.begin(), visits.end(), 1) == n);
+}

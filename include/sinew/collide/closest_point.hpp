@@ -49,6 +49,9 @@ struct SurelyOutsideMuscles {
 /// in the scene's memory.
 template <class Mesh, class Capsule, class S>
 struct FatProjection {
+  /// Points near a muscle cost its tests, the others one bound: under OpenMP the pass goes to the
+  /// threads 64 points at a time in turn, not the thigh's points to one thread and the shank's to the other.
+  static constexpr index interleave = 64;
   Span<const Mesh> meshes;
   Span<const Capsule> capsules;
   S offset;

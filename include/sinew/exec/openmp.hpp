@@ -21,7 +21,8 @@ namespace sinew {
 /// so with a static `block_size` (SpringChainAccelBlocked), and its pass counts n x block_size elements. Without
 /// OpenMP at compile time it runs serially.
 ///
-/// Thread t of T takes [n t / T, n (t + 1) / T) of a pass of n indices. A pass of exactly `runs.size` indices is
+/// Thread t of T takes [n t / T, n (t + 1) / T) of a pass of n indices (a kernel of uneven cost: every T-th chunk,
+/// detail::interleave_of). A pass of exactly `runs.size` indices is
 /// split run by run instead (RunSplit): thread t takes the same share of each run as a pass over that run alone
 /// gives it. A Scene sets the runs for its integrator's passes over its flat state (each tissue's x, y and z
 /// blocks), so that the values a thread writes in one pass are those it reads in the next, in its own cache.
@@ -48,6 +49,14 @@ template <class K, class = void>
 struct elements_per_index : std::integral_constant<index, 1> {};
 template <class K>
 struct elements_per_index<K, std::void_t<decltype(K::block_size)>> : std::integral_constant<index, K::block_size> {};
+
+/// A kernel whose indices cost unevenly, the costly ones together in index order (fat points near the muscles, all in
+/// the thigh's rings), says so with a static `interleave`: its pass goes to the threads in turn, `interleave` indices
+/// at a time, so that each thread gets about as many costly indices; 0 (no such member): one share a thread.
+template <class K, class = void>
+struct interleave_of : std::integral_constant<index, 0> {};
+template <class K>
+struct interleave_of<K, std::void_t<decltype(K::interleave)>> : std::integral_constant<index, K::interleave> {};
 
 inline int thread_count(const OpenMP& p) {
 #if defined(_OPENMP)
@@ -95,8 +104,12 @@ inline void for_each(const OpenMP& p, index n, const Kernel& kernel) {
   {
     const int t = 0, team = 1;
 #endif
+    constexpr index chunk = detail::interleave_of<Kernel>::value;
     if (by_runs)
       detail::run_split_share(k, p.runs, t, team);
+    else if constexpr (chunk > 0)
+      for (index b = index(t) * chunk; b < n; b += index(team) * chunk)
+        detail::run_range(k, b, b + chunk < n ? b + chunk : n);
     else
       detail::run_range(k, detail::share_begin(n, t, team), detail::share_begin(n, t + 1, team));
   }
