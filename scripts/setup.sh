@@ -7,7 +7,8 @@
 #                             clang and libomp-dev (the Clang compile test, ThreadSanitizer with
 #                             Archer), libclang-rt-dev (libFuzzer and the sanitizers' runtimes),
 #                             libmujoco-dev (the Hill muscle's peer check), python3-meshio,
-#                             python3-matplotlib, chromium
+#                             python3-matplotlib, python3-nibabel (the NIfTI test's independent
+#                             writer), chromium
 #   scripts/setup.sh --bench  and what benchmarks/ needs beyond the build: libbullet-dev (the
 #                             peer in bench_bullet), libmujoco-dev (mujoco_knee), valgrind
 #                             (callgrind_precision.sh), python3-matplotlib and python3-meshio (the plots)
@@ -17,7 +18,8 @@ pkgs=(cmake make g++ libeigen3-dev catch2 libbenchmark-dev zlib1g-dev libpng-dev
 test=0
 if [ "${1:-}" = "--test" ]; then
   test=1
-  pkgs+=(clang-format clang libomp-dev libclang-rt-dev libmujoco-dev python3-meshio python3-matplotlib chromium)
+  pkgs+=(clang-format clang libomp-dev libclang-rt-dev libmujoco-dev python3-meshio python3-matplotlib python3-nibabel
+    chromium)
 elif [ "${1:-}" = "--bench" ]; then
   pkgs+=(libbullet-dev libmujoco-dev valgrind python3-matplotlib python3-meshio)
 fi

@@ -25,6 +25,7 @@ set(SINEW_TEST_SOURCES
   collide/test_common.cpp
   collide/test_spatial_hash.cpp
   io/test_io.cpp
+  io/test_nifti.cpp
   io/test_animation.cpp
   io/test_opensim.cpp
   model/test_knee.cpp
@@ -262,6 +263,17 @@ if(TARGET knee_flexion)
   add_test(NAME "run contract: a run that cannot be right exits with its code and one error line"
     COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/contract
       -P ${CMAKE_CURRENT_SOURCE_DIR}/io/run_contract.cmake)
+  # the phantom as a NIfTI label map written by nibabel gives the same model and CSV as its PGM slices
+  if(SINEW_DEBIAN_PYTHON)
+    add_test(NAME "nifti: the phantom written by nibabel as .nii.gz gives the PGM slices' model and CSV"
+      COMMAND ${SINEW_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/io/nifti_phantom.py $<TARGET_FILE:knee_flexion>
+        ${anim}/nifti)
+  else()
+    add_test(NAME "nifti: the phantom written by nibabel as .nii.gz gives the PGM slices' model and CSV"
+      COMMAND sh -c "echo 'SKIP: no /usr/bin/python3 (Debian python3-nibabel)'; exit 77")
+  endif()
+  set_tests_properties("nifti: the phantom written by nibabel as .nii.gz gives the PGM slices' model and CSV"
+    PROPERTIES SKIP_RETURN_CODE 77)
   # the default flexion leaves the fat whole
   add_test(NAME "knee: the default flexion leaves no fat element inverted and none below 0.3 of its volume"
     COMMAND ${CMAKE_COMMAND} -DKNEE=$<TARGET_FILE:knee_flexion> -DOUT=${anim}/whole

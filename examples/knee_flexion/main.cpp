@@ -85,8 +85,9 @@ void usage() {
       "\n"
       "Input and model\n"
       "  --input PATH       a slice-stack manifest (docs/slices.md), a folder holding\n"
-      "                     manifest.txt, or an NRRD label volume with a manifest.txt beside it\n"
-      "                     that names it; the manifest names PGM/PNG slices or one NRRD volume.\n"
+      "                     manifest.txt, or a label volume (.nrrd, .nii, .nii.gz) with a\n"
+      "                     manifest.txt beside it that names it; the manifest names PGM/PNG\n"
+      "                     slices or one volume (NRRD or NIfTI-1).\n"
       "                     Default: the built-in leg phantom, written to OUT/phantom, read back\n"
       "  --slices N         slices kept for the lattices, spread evenly (default: every n-th\n"
       "                     slice, n = ring spacing / slice spacing)\n"
@@ -265,7 +266,7 @@ sinew::io::SliceStack load_input(const Args& a, std::string& source) {
   std::error_code ec;
   if (std::filesystem::is_directory(manifest, ec)) manifest /= "manifest.txt";
   const std::string ext = manifest.extension().string();
-  if (ext == ".nrrd" || ext == ".nhdr") {
+  if (ext == ".nrrd" || ext == ".nhdr" || sinew::io::is_nifti_path(manifest)) {
     // a label volume: its labels come from the manifest.txt beside it, which must name it
     const std::filesystem::path volume = manifest;
     manifest = volume.parent_path() / "manifest.txt";

@@ -1,6 +1,6 @@
 // libFuzzer harness: the whole path from a slice stack to the knee model and the bones' meshes.
 // The input is a manifest and the files it names, separated by lines "%%": the manifest becomes
-// manifest.txt, part i (from 1) the files fI.pgm, fI.png and fI.nrrd, in a folder of this
+// manifest.txt, part i (from 1) the files fI.pgm, fI.png, fI.nrrd and fI.nii, in a folder of this
 // process's own, so that the manifest can name any of them.
 #include <unistd.h>
 
@@ -46,7 +46,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (part == 0) {
       write(dir / "manifest.txt", data + at, n);
     } else {
-      for (const char* ext : {".pgm", ".png", ".nrrd"}) write(dir / ("f" + std::to_string(part) + ext), data + at, n);
+      for (const char* ext : {".pgm", ".png", ".nrrd", ".nii"})
+        write(dir / ("f" + std::to_string(part) + ext), data + at, n);
     }
     at += n + sep;
   }

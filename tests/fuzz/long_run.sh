@@ -5,7 +5,7 @@
 #   tests/fuzz/long_run.sh --summarize DIR   only the JSON, from the logs of an earlier run in DIR
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-harnesses=(manifest pgm nrrd_raw png nrrd_gzip stack)
+harnesses=(manifest pgm nrrd_raw png nrrd_gzip nifti stack)
 if [ "${1:-}" = "--summarize" ]; then
   logs="$2"
 else

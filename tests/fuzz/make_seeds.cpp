@@ -3,7 +3,9 @@
 //   build-test/tests/fuzz/fuzz_make_seeds tests/fuzz/corpus
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -28,16 +30,7 @@ Bytes pgm(const sinew::io::Image& im, const std::string& header) {
   return b;
 }
 
-Bytes nrrd(const std::array<int, 3>& size, const Bytes& data, bool gzip) {
-  std::ostringstream h;
-  h << "NRRD0004\n# sinew seed\ntype: uchar\ndimension: 3\nsizes: " << size[0] << ' ' << size[1] << ' ' << size[2]
-    << "\nspace: left-posterior-superior\nencoding: " << (gzip ? "gzip" : "raw") << "\n\n";
-  const std::string s = h.str();
-  Bytes b(s.begin(), s.end());
-  if (!gzip) {
-    b.insert(b.end(), data.begin(), data.end());
-    return b;
-  }
+Bytes gzip(const Bytes& data) {
   Bytes gz(compressBound(uLong(data.size())) + 32);
   z_stream z{};
   deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
@@ -46,7 +39,39 @@ Bytes nrrd(const std::array<int, 3>& size, const Bytes& data, bool gzip) {
   deflate(&z, Z_FINISH);
   gz.resize(gz.size() - z.avail_out);
   deflateEnd(&z);
-  b.insert(b.end(), gz.begin(), gz.end());
+  return gz;
+}
+
+Bytes nrrd(const std::array<int, 3>& size, const Bytes& data, bool compress) {
+  std::ostringstream h;
+  h << "NRRD0004\n# sinew seed\ntype: uchar\ndimension: 3\nsizes: " << size[0] << ' ' << size[1] << ' ' << size[2]
+    << "\nspace: left-posterior-superior\nencoding: " << (compress ? "gzip" : "raw") << "\n\n";
+  const std::string s = h.str();
+  Bytes b(s.begin(), s.end());
+  const Bytes body = compress ? gzip(data) : data;
+  b.insert(b.end(), body.begin(), body.end());
+  return b;
+}
+
+/// A uint8 .nii of sinew's writer as big-endian int16 labels, with a 16-byte header extension:
+/// the fields the reader reads swapped, vox_offset 368.
+Bytes big_endian_int16(const Bytes& nii) {
+  Bytes b(nii.begin(), nii.begin() + 352);
+  auto swap = [&](std::size_t at, int n) {
+    std::reverse(b.begin() + std::ptrdiff_t(at), b.begin() + std::ptrdiff_t(at) + n);
+  };
+  swap(0, 4);
+  for (std::size_t d = 0; d < 8; ++d) swap(40 + 2 * d, 2);
+  b[70] = 4, b[72] = 16;  // int16, 16 bits (little-endian here, swapped below)
+  swap(70, 2), swap(72, 2);
+  for (std::size_t d = 0; d < 8; ++d) swap(76 + 4 * d, 4);
+  const float offset = 368;
+  std::memcpy(b.data() + 108, &offset, 4);
+  swap(108, 4), swap(112, 4);
+  b[348] = 1;  // an extension follows: 16 bytes (esize 16, ecode 0), the rest zeros
+  b.resize(368, 0);
+  b[355] = 16;
+  for (std::size_t i = 352; i < nii.size(); ++i) b.push_back(0), b.push_back(nii[i]);
   return b;
 }
 
@@ -81,6 +106,14 @@ int main(int argc, char** argv) {
   put(out / "nrrd_raw" / "slices.nrrd", nrrd({6, 5, 1}, im.pixels, false));
   put(out / "nrrd_gzip" / "slices.nrrd", nrrd({6, 5, 1}, im.pixels, true));
   put(out / "nrrd_gzip" / "samples.bin", Bytes{6, 5, 1, 10, 10, 4, 1, 10});
+  // NIfTI-1: the slice as a uint8 .nii (sinew's writer), the same gzip-compressed, and as
+  // big-endian int16 labels with a header extension, as other tools write them
+  sinew::io::Volume slab{{6, 5, 1}, im.pixels, 0, {0, 0, 0}};
+  fs::create_directories(out / "nifti");
+  sinew::io::write_nifti(out / "nifti" / "slice.nii", slab, {0.001, 0.001, 0.005});
+  const Bytes nii = sinew::io::read_bytes(out / "nifti" / "slice.nii", 1 << 20);
+  put(out / "nifti" / "slice.nii.gz", gzip(nii));
+  put(out / "nifti" / "int16_big_endian.nii", big_endian_int16(nii));
   if (sinew::io::png_supported) {
     fs::create_directories(out / "png");
     sinew::io::write_png(out / "png" / "plain.png", im);
@@ -117,6 +150,15 @@ int main(int argc, char** argv) {
   const Bytes nv = nrrd(st.size, st.labels, false);
   volume.insert(volume.end(), nv.begin(), nv.end());
   put(out / "stack" / "phantom_nrrd.bin", volume);
+  const std::string nii_head = head + "volume f1.nii";
+  Bytes nifti(nii_head.begin(), nii_head.end());
+  nifti.insert(nifti.end(), sep.begin(), sep.end());
+  const fs::path phantom_nii = out / "stack" / "phantom.nii";
+  sinew::io::write_nifti(phantom_nii, sinew::io::Volume{st.size, st.labels, 0, {0, 0, 0}}, st.manifest.spacing);
+  const Bytes nb = sinew::io::read_bytes(phantom_nii, 1 << 24);
+  fs::remove(phantom_nii);
+  nifti.insert(nifti.end(), nb.begin(), nb.end());
+  put(out / "stack" / "phantom_nifti.bin", nifti);
   std::printf("seeds written to %s\n", out.string().c_str());
   return 0;
 }

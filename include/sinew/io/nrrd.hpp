@@ -26,6 +26,9 @@ struct Volume {
   std::array<int, 3> size{0, 0, 0};
   std::vector<std::uint8_t> data;
   std::size_t data_offset = 0;  ///< where the samples start in the file (raw encoding)
+  /// The voxel size the file's header gives [m] (a NIfTI's pixdim in its xyzt_units), or zeros
+  /// where it gives none (a NRRD's spacings are not read).
+  std::array<double, 3> spacing{0, 0, 0};
 };
 
 namespace detail {

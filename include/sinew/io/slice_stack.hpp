@@ -1,5 +1,5 @@
 // A labelled slice stack: a manifest (format version 1) naming the voxel spacing, the labels'
-// tissues and the slice images (binary PGM) or one NRRD volume; loaded and checked.
+// tissues and the slice images (binary PGM) or one NRRD or NIfTI-1 volume; loaded and checked.
 #pragma once
 
 #include <algorithm>
@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "sinew/core/error.hpp"
+#include "sinew/io/nifti.hpp"
 #include "sinew/io/nrrd.hpp"
 #include "sinew/io/pgm.hpp"
 #include "sinew/io/png.hpp"
@@ -46,7 +47,7 @@ struct LabelInfo {
 ///     label 10 fat
 ///     label 11 skin
 ///     slice slice_000.pgm                # top to bottom, one line each (.pgm, or .png) ...
-///     volume leg.nrrd                    # ... or one NRRD volume instead
+///     volume leg.nrrd                    # ... or one volume instead (.nrrd, .nii or .nii.gz)
 struct Manifest {
   std::filesystem::path path;  ///< the manifest file; image paths are relative to its folder
   int version = 0;
@@ -240,6 +241,23 @@ inline Manifest read_manifest(const std::filesystem::path& path, const LoadLimit
 
 namespace detail {
 
+/// The voxel size a volume's header gives (Volume::spacing, where it gives one) against the
+/// manifest's spacing: InvalidInput naming both where an axis differs by more than 1 %.
+inline void check_volume_spacing(const Manifest& m, const Volume& v) {
+  if (v.spacing == std::array<double, 3>{0, 0, 0}) return;
+  for (std::size_t d = 0; d < 3; ++d)
+    if (!(std::abs(v.spacing[d] - m.spacing[d]) <= 0.01 * m.spacing[d])) {
+      std::ostringstream e;
+      e.precision(6);
+      e << printable(m.volume) << ": the header's voxel size " << v.spacing[0] << " x " << v.spacing[1] << " x "
+        << v.spacing[2] << " m (pixdim by xyzt_units) disagrees with the manifest's spacing " << m.spacing[0] << ' '
+        << m.spacing[1] << ' ' << m.spacing[2] << " m (" << printable(m.path) << ") by "
+        << 100 * std::abs(v.spacing[d] - m.spacing[d]) / m.spacing[d] << " % along "
+        << "xyz"[d] << ", more than 1 %; correct one of them";
+      throw InvalidInput(e.str());
+    }
+}
+
 /// load_slice_stack's work, whose allocation and file-system failures it names.
 inline SliceStack load_checked(const std::filesystem::path& manifest_path, const LoadLimits& limits) {
   SliceStack st;
@@ -247,7 +265,8 @@ inline SliceStack load_checked(const std::filesystem::path& manifest_path, const
   const Manifest& m = st.manifest;
   std::vector<std::size_t> offsets;  // where each slice's pixels start in its file
   if (!m.volume.empty()) {
-    Volume v = read_nrrd(m.volume, limits);
+    Volume v = is_nifti_path(m.volume) ? read_nifti(m.volume, limits) : read_nrrd(m.volume, limits);
+    check_volume_spacing(m, v);
     if (std::uint64_t(v.size[2]) > limits.max_slices)
       throw InvalidInput(printable(m.volume) + ": " + std::to_string(v.size[2]) + " slices, more than the " +
                          std::to_string(limits.max_slices) + " a stack may have here (LoadLimits::max_slices)");
