@@ -127,3 +127,9 @@ endif()
 if(SINEW_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+# the Python module (docs/python.md), where pybind11 and Python's headers are found; it goes to
+# <build>/python/, and its tests run with the others
+option(SINEW_BUILD_PYTHON "Build the Python module where pybind11 is found" ${top})
+if(SINEW_BUILD_PYTHON AND NOT SINEW_FUZZ)
+  add_subdirectory(python)
+endif()

@@ -11,7 +11,7 @@ case "${1:-}" in
   knee)
     shift
     bash scripts/setup.sh
-    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_BENCHMARKS=OFF \
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSINEW_BUILD_TESTS=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_PYTHON=OFF \
       -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
     cmake --build build -j "$jobs" --target knee_flexion
     ./build/examples/knee_flexion --out out/knee "$@"
@@ -34,7 +34,7 @@ case "${1:-}" in
     ./build-test/consumer-subdir/consumer
     # sanitizers: AddressSanitizer and UndefinedBehaviorSanitizer over the same tests
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSINEW_BUILD_TESTS=ON -DSINEW_BUILD_BENCHMARKS=OFF \
-      -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
+      -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_PYTHON=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
       -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
     cmake --build build-asan -j "$jobs"
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
@@ -42,14 +42,14 @@ case "${1:-}" in
     if command -v clang++ >/dev/null 2>&1; then
       # the loaders' libFuzzer harnesses under ASan and UBSan, 30 s each (docs/reliability.md)
       cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_FUZZ=ON \
-        -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
+        -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_PYTHON=OFF -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF
       cmake --build build-fuzz -j "$jobs"
       ctest --test-dir build-fuzz -j "$jobs" --output-on-failure --no-tests=error
       # the OpenMP tests under ThreadSanitizer, with LLVM's libomp and its Archer tool, which gives
       # TSan OpenMP's synchronisation (test_allocation replaces operator new, as TSan's runtime does)
       omp_tests=(test_exec test_scene test_shape_matching_skin test_knee)
       cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++ -DSINEW_BUILD_TESTS=ON \
-        -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
+        -DSINEW_BUILD_BENCHMARKS=OFF -DSINEW_BUILD_EXAMPLES=OFF -DSINEW_BUILD_PYTHON=OFF -DSINEW_CHECK_HEADERS=OFF -DSINEW_WITH_CUDA=OFF \
         -DCMAKE_CXX_FLAGS="-O1 -g -fsanitize=thread"
       cmake --build build-tsan -j "$jobs" --target "${omp_tests[@]}"
       archer="$(dirname "$(readlink -f "$(command -v clang++)")")/../lib/libarcher.so"

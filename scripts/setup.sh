@@ -8,7 +8,8 @@
 #                             Archer), libclang-rt-dev (libFuzzer and the sanitizers' runtimes),
 #                             libmujoco-dev (the Hill muscle's peer check), python3-meshio,
 #                             python3-matplotlib, python3-nibabel (the NIfTI test's independent
-#                             writer), chromium
+#                             writer), pybind11-dev, python3-dev, python3-numpy and python3-pytest
+#                             (the Python module and its tests), chromium
 #   scripts/setup.sh --bench  and what benchmarks/ needs beyond the build: libbullet-dev (the
 #                             peer in bench_bullet), libmujoco-dev (mujoco_knee), valgrind
 #                             (callgrind_precision.sh), python3-matplotlib and python3-meshio (the plots)
@@ -19,7 +20,7 @@ test=0
 if [ "${1:-}" = "--test" ]; then
   test=1
   pkgs+=(clang-format clang libomp-dev libclang-rt-dev libmujoco-dev python3-meshio python3-matplotlib python3-nibabel
-    chromium)
+    pybind11-dev python3-dev python3-numpy python3-pytest chromium)
 elif [ "${1:-}" = "--bench" ]; then
   pkgs+=(libbullet-dev libmujoco-dev valgrind python3-matplotlib python3-meshio)
 fi
