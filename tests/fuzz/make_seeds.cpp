@@ -13,6 +13,8 @@
 
 #include <sinew/sinew.hpp>
 
+#include "../support/gzip.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -30,25 +32,13 @@ Bytes pgm(const sinew::io::Image& im, const std::string& header) {
   return b;
 }
 
-Bytes gzip(const Bytes& data) {
-  Bytes gz(compressBound(uLong(data.size())) + 32);
-  z_stream z{};
-  deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
-  z.next_in = const_cast<Bytef*>(data.data()), z.avail_in = uInt(data.size());
-  z.next_out = gz.data(), z.avail_out = uInt(gz.size());
-  deflate(&z, Z_FINISH);
-  gz.resize(gz.size() - z.avail_out);
-  deflateEnd(&z);
-  return gz;
-}
-
 Bytes nrrd(const std::array<int, 3>& size, const Bytes& data, bool compress) {
   std::ostringstream h;
   h << "NRRD0004\n# sinew seed\ntype: uchar\ndimension: 3\nsizes: " << size[0] << ' ' << size[1] << ' ' << size[2]
     << "\nspace: left-posterior-superior\nencoding: " << (compress ? "gzip" : "raw") << "\n\n";
   const std::string s = h.str();
   Bytes b(s.begin(), s.end());
-  const Bytes body = compress ? gzip(data) : data;
+  const Bytes body = compress ? sinew::test::gzip(data) : data;
   b.insert(b.end(), body.begin(), body.end());
   return b;
 }
@@ -112,7 +102,7 @@ int main(int argc, char** argv) {
   fs::create_directories(out / "nifti");
   sinew::io::write_nifti(out / "nifti" / "slice.nii", slab, {0.001, 0.001, 0.005});
   const Bytes nii = sinew::io::read_bytes(out / "nifti" / "slice.nii", 1 << 20);
-  put(out / "nifti" / "slice.nii.gz", gzip(nii));
+  put(out / "nifti" / "slice.nii.gz", sinew::test::gzip(nii));
   put(out / "nifti" / "int16_big_endian.nii", big_endian_int16(nii));
   if (sinew::io::png_supported) {
     fs::create_directories(out / "png");

@@ -8,7 +8,7 @@
 #include <vector>
 
 #if defined(SINEW_WITH_ZLIB)
-#include <zlib.h>
+#include "../support/gzip.hpp"
 #endif
 #if defined(SINEW_WITH_PNG)
 #include <png.h>
@@ -195,13 +195,7 @@ TEST_CASE("Slice stack: a gzip NRRD (3D Slicer's default) loads, and corrupt dat
     raw.insert(raw.end(), s.pixels.begin(), s.pixels.end());
   }
   // gzip-wrapped deflate, as teem writes it
-  std::vector<std::uint8_t> gz(256);
-  z_stream z{};
-  REQUIRE(deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY) == Z_OK);
-  z.next_in = raw.data(), z.avail_in = uInt(raw.size()), z.next_out = gz.data(), z.avail_out = uInt(gz.size());
-  REQUIRE(deflate(&z, Z_FINISH) == Z_STREAM_END);
-  gz.resize(gz.size() - z.avail_out);
-  deflateEnd(&z);
+  const std::vector<std::uint8_t> gz = sinew::test::gzip(raw);
   const std::string header = "NRRD0004\ntype: unsigned char\ndimension: 3\nsizes: 6 5 2\nencoding: gzip\n\n";
   std::vector<std::uint8_t> file(header.begin(), header.end());
   file.insert(file.end(), gz.begin(), gz.end());
@@ -399,21 +393,7 @@ TEST_CASE("NRRD: the header is strict and the data exact", "[io]") {
 }
 
 #if defined(SINEW_WITH_ZLIB)
-namespace {
-
-std::vector<std::uint8_t> gzip(const std::vector<std::uint8_t>& raw) {
-  std::vector<std::uint8_t> gz(raw.size() + 1024);
-  z_stream z{};
-  REQUIRE(deflateInit2(&z, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY) == Z_OK);
-  z.next_in = const_cast<Bytef*>(raw.data()), z.avail_in = uInt(raw.size());
-  z.next_out = gz.data(), z.avail_out = uInt(gz.size());
-  REQUIRE(deflate(&z, Z_FINISH) == Z_STREAM_END);
-  gz.resize(gz.size() - z.avail_out);
-  deflateEnd(&z);
-  return gz;
-}
-
-}  // namespace
+using sinew::test::gzip;
 
 TEST_CASE("NRRD gzip: a declared size the data cannot hold is refused before it is inflated", "[io]") {
   using sinew::io::parse_nrrd;

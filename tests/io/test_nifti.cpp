@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#if defined(SINEW_WITH_ZLIB)
-#include <zlib.h>
-#endif
-
 #include <catch2/catch.hpp>
 #include <sinew/io/nifti.hpp>
 #include <sinew/io/slice_stack.hpp>
+
+#if defined(SINEW_WITH_ZLIB)
+#include "../support/gzip.hpp"
+#endif
 
 namespace {
 
@@ -77,20 +77,6 @@ Bytes expected() {
   for (std::size_t v = 0; v < 24; ++v) e.push_back(label(v));
   return e;
 }
-
-#if defined(SINEW_WITH_ZLIB)
-Bytes gzip(const Bytes& data) {
-  Bytes gz(compressBound(uLong(data.size())) + 32);
-  z_stream z{};
-  deflateInit2(&z, 6, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
-  z.next_in = const_cast<Bytef*>(data.data()), z.avail_in = uInt(data.size());
-  z.next_out = gz.data(), z.avail_out = uInt(gz.size());
-  deflate(&z, Z_FINISH);
-  gz.resize(gz.size() - z.avail_out);
-  deflateEnd(&z);
-  return gz;
-}
-#endif
 
 }  // namespace
 
@@ -197,16 +183,16 @@ TEST_CASE("NIfTI: more voxels than the limit are refused before anything is allo
 #if defined(SINEW_WITH_ZLIB)
 TEST_CASE("NIfTI: a .nii.gz inflates to its header and voxels, and a broken one is refused", "[io]") {
   const Bytes file = file_of(Header(4, 16), 2);
-  CHECK(labels_of(sinew::io::parse_nifti(gzip(file), "a.nii.gz")) == expected());
-  Bytes cut = gzip(file);
+  CHECK(labels_of(sinew::io::parse_nifti(sinew::test::gzip(file), "a.nii.gz")) == expected());
+  Bytes cut = sinew::test::gzip(file);
   cut.resize(cut.size() - 12);
   CHECK_THROWS_WITH(sinew::io::parse_nifti(cut, "a.nii.gz"), Contains("a.nii.gz: corrupt or truncated gzip data"));
-  CHECK_THROWS_WITH(sinew::io::parse_nifti(gzip(Bytes(file.begin(), file.begin() + 200)), "a.nii.gz"),
+  CHECK_THROWS_WITH(sinew::io::parse_nifti(sinew::test::gzip(Bytes(file.begin(), file.begin() + 200)), "a.nii.gz"),
                     Contains("a.nii.gz: (inflated) truncated: a NIfTI-1 header is 348 bytes, the file has 200"));
   // a header that declares far more voxels than the stream can hold
   Header big(2, 8);
   big.put(42, 20000, 2), big.put(44, 20000, 2), big.put(46, 5, 2);
-  CHECK_THROWS_WITH(sinew::io::parse_nifti(gzip(big.b), "a.nii.gz"),
+  CHECK_THROWS_WITH(sinew::io::parse_nifti(sinew::test::gzip(big.b), "a.nii.gz"),
                     Contains("a.nii.gz: (inflated) the header declares 2000000352 bytes, more than the"));
 }
 #endif
