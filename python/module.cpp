@@ -195,18 +195,8 @@ class Knee {
   KneeSim& sim() { return *sim_; }
   const KneeSim& sim() const { return *sim_; }
 
-  sinew::index muscle(const std::string& name) const {
-    const auto& m = sim_->muscles();
-    for (sinew::index i = 0; i < m.muscle_count(); ++i)
-      if (m.muscle(i).name == name) return i;
-    throw sinew::InvalidInput("Knee: no muscle '" + name + "' (Knee.muscle_names lists them)");
-  }
-  sinew::index joint(const std::string& name) const {
-    const auto& sk = sim_->skeleton();
-    for (sinew::index j = 0; j < sk.joint_count(); ++j)
-      if (sk.joint(j).name == name) return j;
-    throw sinew::InvalidInput("Knee: no joint '" + name + "' (Knee.joint_names lists them)");
-  }
+  sinew::index muscle(const std::string& name) const { return sim_->muscles().muscle_index(name); }
+  sinew::index joint(const std::string& name) const { return sim_->skeleton().joint_index(name); }
   std::vector<std::string> muscle_names() const {
     std::vector<std::string> n;
     for (sinew::index i = 0; i < sim_->muscles().muscle_count(); ++i) n.push_back(sim_->muscles().muscle(i).name);

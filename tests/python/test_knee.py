@@ -91,9 +91,9 @@ def test_errors_arrive_as_exceptions_with_sinews_message(phantom, tmp_path):
     with pytest.raises(sinew.InvalidInput, match="execution 'serial' runs on one thread"):
         sinew.Knee(phantom, threads=2)
     knee = sinew.Knee(phantom)
-    with pytest.raises(sinew.InvalidInput, match="no muscle 'gastrocnemius'"):
+    with pytest.raises(sinew.InvalidInput, match="no muscle named 'gastrocnemius'; the muscles are 'biceps_femoris_long'"):
         knee.set_activation("gastrocnemius", 1)
-    with pytest.raises(sinew.InvalidInput, match="no joint 'elbow'"):
+    with pytest.raises(sinew.InvalidInput, match="no joint named 'elbow'"):
         knee.joint_angle("elbow")
     with pytest.raises(sinew.InvalidInput, match="advance: the duration must be finite and >= 0"):
         knee.advance(-1)
