@@ -40,7 +40,7 @@ COUNTS = ("fat_points",)
 
 def fuzz_table(path, data):
     ctx = data["context"]
-    print(f"\n`{path}` ({ctx['num_cpus']} CPUs, {ctx['cpu']}, {ctx['date']}, commit {ctx['commit']}, "
+    print(f"\n`{path}` ({ctx['num_cpus']} CPUs, {ctx['cpu']}, commit {ctx['commit']}, "
           f"{ctx['compiler']} -fsanitize={ctx['sanitizers']})\n")
     print("| harness | executions | exec/s | seconds | edges covered | corpus | peak RSS [MB] | findings |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
@@ -51,7 +51,7 @@ def fuzz_table(path, data):
 
 def runs_table(path, data):
     ctx = data["context"]
-    print(f"\n`{path}` ({ctx['num_cpus']} CPUs, {ctx['cpu']}, {ctx['date']}, commit {ctx['commit']})\n")
+    print(f"\n`{path}` ({ctx['num_cpus']} CPUs, {ctx['cpu']}, commit {ctx['commit']})\n")
     keys = [k for k in data["runs"][0] if k != "arguments"]
     print("| arguments | " + " | ".join(keys) + " |")
     print("| --- | " + " | ".join("---:" for _ in keys) + " |")
@@ -71,7 +71,7 @@ def main(paths, row_filter=None):
             runs_table(path, data)
             continue
         ctx = data["context"]
-        print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz, {ctx.get('date')})\n")
+        print(f"\n`{path}` ({ctx.get('num_cpus')} CPUs at {ctx.get('mhz_per_cpu')} MHz)\n")
         medians = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
         rows = [b for b in medians if not row_filter or re.search(row_filter, b["run_name"])]
         counters = sorted({k for b in rows for k in b if k in COUNTERS + SECONDS_AS_NS})
